@@ -1,0 +1,11 @@
+//! FEEL fusion core: the EKF of the paper (§III-B), its IMU-UWB and IMU-radar baselines, the
+//! gyro heading with a stationary calibration phase, and the Adaptive Sensing Algorithm
+//! (§III-C, Algorithm 1).
+//!
+//! `#![no_std]` and allocation-free: this is the code the vehicle's NUCLEO-L4R5ZI
+//! (Cortex-M4F) would run. Generic over the scalar (`f32` on the MCU, `f64` in the simulator).
+#![no_std]
+
+pub mod msg;
+
+pub use msg::{ImuSample, RadarFix, TimeUs, UwbFix};

@@ -1,0 +1,2 @@
+//! FEEL simulator: world and scenario files, the rapier2d differential-drive vehicle, the
+//! 1 kHz closed loop of physics, sensors, fusion and ASA, metrics, recording and batches.
