@@ -6,6 +6,10 @@
 //! (Cortex-M4F) would run. Generic over the scalar (`f32` on the MCU, `f64` in the simulator).
 #![no_std]
 
+pub mod asa;
+pub mod estimator;
 pub mod msg;
 
+pub use asa::{AsaParams, RateParams};
+pub use estimator::EstimatorKind;
 pub use msg::{ImuSample, RadarFix, TimeUs, UwbFix};

@@ -1,0 +1,96 @@
+//! The run summary: what `feel run --json` writes and what batches aggregate. Its JSON shape
+//! is a public interface (DESIGN.md "Run summary JSON"); extend it only compatibly.
+
+use serde::{Deserialize, Serialize};
+
+/// Everything a run measured.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// World name.
+    pub world: String,
+    /// Track kind: `straight`, `race` or `path`.
+    pub track: String,
+    /// Commanded speed, km/h.
+    pub speed_kmh: f64,
+    /// The seed that fixed every random draw of the run.
+    pub seed: u64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run, s (the one field that differs between identical runs).
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall-clock second.
+    pub realtime_factor: f64,
+    /// Contacts of the vehicle with walls or obstacles (each new contact counts once).
+    pub collisions: u32,
+    /// Whether the vehicle reached the end of its track.
+    pub track_completed: bool,
+    /// Per estimator, in the scenario's order; the first drove ASA.
+    pub estimators: Vec<EstimatorSummary>,
+    /// Energy per sensor and for the system.
+    pub energy: EnergySummary,
+    /// How many samples each sensor delivered to the fusion core.
+    pub samples: SampleCounts,
+    /// Localization latency: from the measurement of a UWB or radar sample to the fused
+    /// estimate that used it, ms.
+    pub latency_ms: LatencySummary,
+    /// Faults the scenario injected, as text (`AnchorOutage(anchor: 1, from_s: 5, to_s: 12)`).
+    pub faults: Vec<String>,
+}
+
+/// Accuracy of one estimator over the run (after the calibration phase).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EstimatorSummary {
+    /// `feel`, `imu_uwb` or `imu_radar`.
+    pub name: String,
+    /// Root-mean-square position error, m.
+    pub rmse_m: f64,
+    /// Largest position error, m.
+    pub max_error_m: f64,
+    /// 95th percentile of the position error, m.
+    pub p95_error_m: f64,
+    /// Median compute time of one fusion step (predict + update when one is due), ns.
+    pub step_ns: f64,
+}
+
+/// Energy over the run, J.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnergySummary {
+    /// IMU, J.
+    pub imu_j: f64,
+    /// UWB, J.
+    pub uwb_j: f64,
+    /// Radar, J.
+    pub radar_j: f64,
+    /// IMU + UWB + radar, J.
+    pub sensing_j: f64,
+    /// Whole system (sensing plus processor and the rest of the electronics), J.
+    pub system_j: f64,
+    /// Sensing energy of the same run with UWB and radar at their maximum rates, J.
+    pub fixed_rate_sensing_j: f64,
+    /// 1 − sensing_j / fixed_rate_sensing_j.
+    pub sensing_saving: f64,
+    /// Mean sensing power, W.
+    pub mean_sensing_power_w: f64,
+}
+
+/// Samples delivered to the fusion core.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SampleCounts {
+    /// IMU samples.
+    pub imu: u64,
+    /// UWB fixes.
+    pub uwb: u64,
+    /// Radar frames.
+    pub radar: u64,
+}
+
+/// Latency statistics, ms.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LatencySummary {
+    /// Mean, ms.
+    pub mean: f64,
+    /// 99th percentile, ms.
+    pub p99: f64,
+}
