@@ -1,4 +1,15 @@
-//! The estimators the simulator runs side by side on identical inputs.
+//! The estimators the simulator runs side by side on identical inputs: the gyro heading with a
+//! stationary calibration phase, the EKF prediction on every IMU sample and the update with the
+//! UWB and/or radar fixes that arrived since the previous IMU sample (§III-B: "processed only
+//! after next IMU sample arrives").
+
+use nalgebra::{Matrix2, Matrix4, RealField, Vector2, Vector4};
+
+use crate::ekf::{
+    ControlInput, Ekf, EkfParams, MeasurementNoise, MeasurementPolicy, all_finite, lit, to_f64,
+};
+use crate::error::FusionError;
+use crate::msg::{ImuSample, RadarFix, TimeUs, UwbFix};
 
 /// Which measurements an estimator fuses on top of the shared IMU prediction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -26,5 +37,490 @@ impl EstimatorKind {
             EstimatorKind::ImuUwb => "imu_uwb",
             EstimatorKind::ImuRadar => "imu_radar",
         }
+    }
+
+    /// Whether this estimator fuses UWB fixes.
+    pub const fn uses_uwb(self) -> bool {
+        matches!(self, EstimatorKind::Feel | EstimatorKind::ImuUwb)
+    }
+
+    /// Whether this estimator fuses radar fixes.
+    pub const fn uses_radar(self) -> bool {
+        matches!(self, EstimatorKind::Feel | EstimatorKind::ImuRadar)
+    }
+}
+
+/// Everything an estimator needs besides its kind and start pose. `Default`: the paper's EKF
+/// (§IV-A) and a 1 s calibration at 1 kHz.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorConfig<T: RealField + Copy> {
+    /// The filter's parameters.
+    pub ekf: EkfParams<T>,
+    /// IMU samples averaged for the gyro and accelerometer biases while the vehicle stands still
+    /// (default 1000 = 1 s at 1 kHz); 0 skips calibration (biases zero).
+    pub calibration_samples: u32,
+}
+
+impl<T: RealField + Copy> Default for EstimatorConfig<T> {
+    fn default() -> Self {
+        Self {
+            ekf: EkfParams::default(),
+            calibration_samples: 1000,
+        }
+    }
+}
+
+/// What entered the state at one IMU tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// Measurement time (`t_meas_us`) of the UWB fix that arrived since the previous IMU sample
+    /// and was fused at this tick, µs. A fix carried from an earlier tick is not reported again,
+    /// so every fix is counted once in latency metrics.
+    pub fused_uwb_meas_us: Option<TimeUs>,
+    /// Measurement time of the radar fix that arrived and was fused at this tick, µs.
+    pub fused_radar_meas_us: Option<TimeUs>,
+}
+
+/// A UWB or radar fix as the filter uses it (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Fix<T: RealField + Copy> {
+    /// Measurement time, µs.
+    pub t_meas_us: TimeUs,
+    /// [x, y, vx, vy], m and m/s.
+    pub z: Vector4<T>,
+    /// Variances of `z`, m² and (m/s)².
+    pub var: Vector4<T>,
+}
+
+impl<T: RealField + Copy> Fix<T> {
+    fn new(
+        t_meas_us: TimeUs,
+        p: &Vector2<T>,
+        v: &Vector2<T>,
+        p_var: &Vector2<T>,
+        v_var: &Vector2<T>,
+    ) -> Option<Self> {
+        let z = Vector4::new(p.x, p.y, v.x, v.y);
+        let var = Vector4::new(p_var.x, p_var.y, v_var.x, v_var.y);
+        let ok = all_finite(&z) && all_finite(&var) && var.iter().all(|e| *e >= T::zero());
+        ok.then_some(Self { t_meas_us, z, var })
+    }
+
+    /// Carries the fix forward by `dt_s` seconds at `rate` = [v̄, a], the estimate's predicted
+    /// rate of change over the last IMU period (m/s, m/s²): the position moves with the
+    /// estimated velocity, the velocity with the IMU acceleration.
+    fn carry(mut self, rate: &Vector4<T>, dt_s: T) -> Self {
+        self.z += rate * dt_s;
+        self
+    }
+}
+
+/// Z and the diagonal of R from the UWB and radar measurements available at a tick (§III-B):
+/// z̄ = w u + (1 − w) r with w = [α_x, α_y, β_x, β_y], σ̄² = w σ²_u + (1 − w) σ²_r, or the single
+/// available sensor's values; `Fixed` replaces σ̄² by `r_diag`.
+pub(crate) fn measurement<T: RealField + Copy>(
+    params: &EkfParams<T>,
+    uwb: Option<&Fix<T>>,
+    radar: Option<&Fix<T>>,
+) -> Option<(Vector4<T>, Vector4<T>)> {
+    let (z, var) = match (uwb, radar) {
+        (None, None) => return None,
+        (Some(one), None) | (None, Some(one)) => (one.z, one.var),
+        (Some(u), Some(r)) => {
+            let w = Vector4::new(params.alpha.x, params.alpha.y, params.beta.x, params.beta.y);
+            let w_r = Vector4::repeat(T::one()) - w;
+            (
+                w.component_mul(&u.z) + w_r.component_mul(&r.z),
+                w.component_mul(&u.var) + w_r.component_mul(&r.var),
+            )
+        }
+    };
+    match params.measurement_noise {
+        MeasurementNoise::FromFixes => Some((z, var)),
+        MeasurementNoise::Fixed => Some((z, params.r_diag)),
+    }
+}
+
+/// Control input u from the bias-corrected body acceleration and the heading (see
+/// `ControlInput`).
+fn control<T: RealField + Copy>(frame: ControlInput, a_b: &Vector2<T>, heading: T) -> Vector4<T> {
+    let (s, c) = heading.sin_cos();
+    match frame {
+        ControlInput::World => {
+            let ax = c * a_b.x - s * a_b.y;
+            let ay = s * a_b.x + c * a_b.y;
+            Vector4::new(ax, ay, ax, ay)
+        }
+        ControlInput::PaperLiteral => {
+            let a = a_b.norm();
+            Vector4::new(a_b.x, a_b.y, a * s, a * c)
+        }
+    }
+}
+
+/// One estimator: heading, biases, the EKF and the fixes waiting for the next IMU sample.
+#[derive(Clone, Debug)]
+pub struct Estimator<T: RealField + Copy> {
+    kind: EstimatorKind,
+    params: EkfParams<T>,
+    calibration_samples: u32,
+    calibrated_samples: u32,
+    gyro_sum: T,
+    accel_sum: Vector2<T>,
+    gyro_bias_radps: T,
+    accel_bias_mps2: Vector2<T>,
+    last_imu_us: Option<TimeUs>,
+    heading_rad: T,
+    ekf: Ekf<T>,
+    pending_uwb: Option<Fix<T>>,
+    pending_radar: Option<Fix<T>>,
+    last_uwb: Option<Fix<T>>,
+    last_radar: Option<Fix<T>>,
+    rejected_fixes: u32,
+}
+
+impl<T: RealField + Copy> Estimator<T> {
+    /// An estimator at rest at `start_position_m` (world frame, m) facing `start_heading_rad`
+    /// (world frame, counter-clockwise from +x). Fails on an invalid configuration or a
+    /// non-finite start pose.
+    pub fn new(
+        kind: EstimatorKind,
+        config: &EstimatorConfig<T>,
+        start_position_m: Vector2<T>,
+        start_heading_rad: T,
+    ) -> Result<Self, FusionError> {
+        config.ekf.validate()?;
+        if let Some(v) = start_position_m.iter().find(|v| !v.is_finite()) {
+            return Err(FusionError::InvalidParameter {
+                field: "start_position_m",
+                value: to_f64(*v),
+                allowed: "finite",
+            });
+        }
+        if !start_heading_rad.is_finite() {
+            return Err(FusionError::InvalidParameter {
+                field: "start_heading_rad",
+                value: to_f64(start_heading_rad),
+                allowed: "finite",
+            });
+        }
+        let x0 = Vector4::new(start_position_m.x, start_position_m.y, T::zero(), T::zero());
+        Ok(Self {
+            kind,
+            params: config.ekf,
+            calibration_samples: config.calibration_samples,
+            calibrated_samples: 0,
+            gyro_sum: T::zero(),
+            accel_sum: Vector2::zeros(),
+            gyro_bias_radps: T::zero(),
+            accel_bias_mps2: Vector2::zeros(),
+            last_imu_us: None,
+            heading_rad: start_heading_rad,
+            ekf: Ekf::new(x0, &config.ekf.p0_diag),
+            pending_uwb: None,
+            pending_radar: None,
+            last_uwb: None,
+            last_radar: None,
+            rejected_fixes: 0,
+        })
+    }
+
+    /// Each IMU sample (1 kHz): during calibration accumulate gyro/accel bias (vehicle at rest);
+    /// afterwards heading integration θ ← θ + (ω − b_ω) Δt, the EKF prediction with Δt from the
+    /// IMU timestamps, then the update with the UWB/radar fixes pushed since the previous IMU
+    /// sample (`ImuUwb` ignores radar, `ImuRadar` ignores UWB).
+    ///
+    /// A non-finite or non-increasing sample is rejected with the state unchanged. If the update
+    /// fails (`SingularInnovation`, `NonFiniteState`) the prediction stands and the fixes are
+    /// dropped.
+    pub fn on_imu(&mut self, sample: &ImuSample<T>) -> Result<StepReport, FusionError> {
+        if !(sample.gyro_z_radps.is_finite() && all_finite(&sample.accel_body_mps2)) {
+            return Err(FusionError::NonFiniteInput);
+        }
+        let dt_us = match self.last_imu_us {
+            Some(previous_us) if sample.t_us <= previous_us => {
+                return Err(FusionError::TimeNotIncreasing {
+                    previous_us,
+                    t_us: sample.t_us,
+                });
+            }
+            Some(previous_us) => Some(sample.t_us - previous_us),
+            None => None,
+        };
+        self.last_imu_us = Some(sample.t_us);
+
+        if !self.is_calibrated() {
+            self.gyro_sum += sample.gyro_z_radps;
+            self.accel_sum += sample.accel_body_mps2;
+            self.calibrated_samples += 1;
+            if self.is_calibrated() {
+                let n: T = lit(f64::from(self.calibration_samples));
+                self.gyro_bias_radps = self.gyro_sum / n;
+                self.accel_bias_mps2 = self.accel_sum / n;
+            }
+            // At rest at the given start pose: fixes taken meanwhile are not fused.
+            self.pending_uwb = None;
+            self.pending_radar = None;
+            return Ok(StepReport::default());
+        }
+        // The very first sample (no calibration) only starts the clock.
+        let Some(dt_us) = dt_us else {
+            return Ok(StepReport::default());
+        };
+
+        let dt_s: T = lit(dt_us as f64 * 1e-6);
+        self.heading_rad += (sample.gyro_z_radps - self.gyro_bias_radps) * dt_s;
+        let a_b = sample.accel_body_mps2 - self.accel_bias_mps2;
+        let u = control(self.params.control, &a_b, self.heading_rad);
+        let x_prev = self.ekf.x;
+        self.ekf
+            .predict(&u, dt_s, &self.params.q_diag, self.params.process_noise);
+        let rate = (self.ekf.x - x_prev) / dt_s;
+        self.update(sample.t_us, &rate, dt_s)
+    }
+
+    /// The update at IMU tick `t_us` with the fixes that arrived since the previous tick;
+    /// `rate` = (X̂_k − X_{k−1}) / Δt is the prediction's rate of change, used to carry fixes.
+    fn update(
+        &mut self,
+        t_us: TimeUs,
+        rate: &Vector4<T>,
+        dt_s: T,
+    ) -> Result<StepReport, FusionError> {
+        let fresh_uwb = self.pending_uwb.take();
+        let fresh_radar = self.pending_radar.take();
+        let (uwb, radar) = match self.params.measurement {
+            MeasurementPolicy::Fresh => (fresh_uwb, fresh_radar),
+            MeasurementPolicy::Carried {
+                uwb_max_age_us,
+                radar_max_age_us,
+            } => {
+                // A fresh fix is carried from its measurement time, a kept one by one period.
+                let carry = |last: Option<Fix<T>>, fresh: Option<Fix<T>>, max_age_us: TimeUs| {
+                    let carried = match fresh {
+                        Some(f) => {
+                            let age_us = t_us.saturating_sub(f.t_meas_us);
+                            Some(f.carry(rate, lit(age_us as f64 * 1e-6)))
+                        }
+                        None => last.map(|f| f.carry(rate, dt_s)),
+                    };
+                    carried.filter(|f| t_us.saturating_sub(f.t_meas_us) <= max_age_us)
+                };
+                self.last_uwb = carry(self.last_uwb, fresh_uwb, uwb_max_age_us);
+                self.last_radar = carry(self.last_radar, fresh_radar, radar_max_age_us);
+                (self.last_uwb, self.last_radar)
+            }
+        };
+        if fresh_uwb.is_none() && fresh_radar.is_none() {
+            return Ok(StepReport::default());
+        }
+        let Some((z, r_diag)) = measurement(&self.params, uwb.as_ref(), radar.as_ref()) else {
+            return Ok(StepReport::default());
+        };
+        self.ekf.update(&z, &r_diag)?;
+        Ok(StepReport {
+            fused_uwb_meas_us: fresh_uwb.filter(|_| uwb.is_some()).map(|f| f.t_meas_us),
+            fused_radar_meas_us: fresh_radar.filter(|_| radar.is_some()).map(|f| f.t_meas_us),
+        })
+    }
+
+    /// Queues a UWB fix for the next IMU sample (ignored by `ImuRadar`). Of several fixes before
+    /// one IMU sample the latest measured is kept. A fix with a non-finite value or a negative
+    /// variance is dropped and counted in `rejected_fixes`.
+    pub fn push_uwb(&mut self, fix: &UwbFix<T>) {
+        if self.kind.uses_uwb() {
+            let fix = Fix::new(
+                fix.t_meas_us,
+                &fix.position_m,
+                &fix.velocity_mps,
+                &fix.position_var_m2,
+                &fix.velocity_var_m2ps2,
+            );
+            Self::queue(&mut self.pending_uwb, &mut self.rejected_fixes, fix);
+        }
+    }
+
+    /// Queues a radar fix for the next IMU sample (ignored by `ImuUwb`); as `push_uwb`.
+    pub fn push_radar(&mut self, fix: &RadarFix<T>) {
+        if self.kind.uses_radar() {
+            let fix = Fix::new(
+                fix.t_meas_us,
+                &fix.position_m,
+                &fix.velocity_mps,
+                &fix.position_var_m2,
+                &fix.velocity_var_m2ps2,
+            );
+            Self::queue(&mut self.pending_radar, &mut self.rejected_fixes, fix);
+        }
+    }
+
+    fn queue(slot: &mut Option<Fix<T>>, rejected: &mut u32, fix: Option<Fix<T>>) {
+        match fix {
+            None => *rejected = rejected.saturating_add(1),
+            Some(fix) => {
+                if slot.is_none_or(|queued| fix.t_meas_us >= queued.t_meas_us) {
+                    *slot = Some(fix);
+                }
+            }
+        }
+    }
+
+    /// Which measurements this estimator fuses.
+    pub fn kind(&self) -> EstimatorKind {
+        self.kind
+    }
+
+    /// Whether the calibration phase is over (biases estimated).
+    pub fn is_calibrated(&self) -> bool {
+        self.calibrated_samples >= self.calibration_samples
+    }
+
+    /// Estimated position (x, y), world frame, m.
+    pub fn position_m(&self) -> Vector2<T> {
+        Vector2::new(self.ekf.x[0], self.ekf.x[1])
+    }
+
+    /// Estimated velocity (vx, vy), world frame, m/s.
+    pub fn velocity_mps(&self) -> Vector2<T> {
+        Vector2::new(self.ekf.x[2], self.ekf.x[3])
+    }
+
+    /// Heading from the gyro, rad, counter-clockwise from world +x. Not wrapped: it is
+    /// continuous, so differences give the angle turned (ASA's δθ).
+    pub fn heading_rad(&self) -> T {
+        self.heading_rad
+    }
+
+    /// Covariance of the position estimate, m².
+    pub fn position_covariance_m2(&self) -> Matrix2<T> {
+        self.ekf.p.fixed_view::<2, 2>(0, 0).into_owned()
+    }
+
+    /// The full state covariance P of [x, y, vx, vy], m², m²/s, (m/s)².
+    pub fn state_covariance(&self) -> Matrix4<T> {
+        self.ekf.p
+    }
+
+    /// Gyro bias estimated in calibration, rad/s (zero before).
+    pub fn gyro_bias_radps(&self) -> T {
+        self.gyro_bias_radps
+    }
+
+    /// Accelerometer bias (body x, y) estimated in calibration, m/s² (zero before).
+    pub fn accel_bias_mps2(&self) -> Vector2<T> {
+        self.accel_bias_mps2
+    }
+
+    /// Fixes dropped by `push_uwb`/`push_radar` for non-finite values or negative variances.
+    pub fn rejected_fixes(&self) -> u32 {
+        self.rejected_fixes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fix(t: TimeUs, z: [f64; 4], var: [f64; 4]) -> Fix<f64> {
+        Fix {
+            t_meas_us: t,
+            z: Vector4::from(z),
+            var: Vector4::from(var),
+        }
+    }
+
+    /// The paper's weighted Z and σ̄² (§III-B), computed by hand with α = 0.7, β = 0.4.
+    #[test]
+    fn weighted_measurement_matches_paper_formula() {
+        let p = EkfParams::<f64>::default();
+        let u = fix(0, [1.0, 2.0, 0.5, -0.5], [0.01, 0.02, 0.03, 0.04]);
+        let r = fix(0, [2.0, 4.0, 1.5, 0.5], [0.05, 0.06, 0.07, 0.08]);
+        let (z, var) = measurement(&p, Some(&u), Some(&r)).unwrap();
+        let expect_z = [1.3, 2.6, 1.1, 0.1];
+        let expect_var = [0.022, 0.032, 0.054, 0.064];
+        for i in 0..4 {
+            assert!((z[i] - expect_z[i]).abs() < 1e-12, "z[{i}] = {}", z[i]);
+            assert!((var[i] - expect_var[i]).abs() < 1e-12, "var[{i}]");
+        }
+        let (z1, var1) = measurement(&p, None, Some(&r)).unwrap();
+        assert_eq!((z1, var1), (r.z, r.var));
+        let fixed = EkfParams {
+            measurement_noise: MeasurementNoise::Fixed,
+            ..p
+        };
+        let (_, var2) = measurement(&fixed, Some(&u), None).unwrap();
+        assert_eq!(var2, Vector4::new(0.14, 0.06, 0.13, 0.11));
+        assert!(measurement::<f64>(&p, None, None).is_none());
+    }
+
+    /// Carrying a fix by 0.25 s at rate [0.4, −0.2 m/s, 1, 2 m/s²] moves it by
+    /// (0.1, −0.05) m and (0.25, 0.5) m/s.
+    #[test]
+    fn carried_fix_moves_with_estimated_motion() {
+        let f = fix(1_000_000, [1.0, 1.0, 0.4, -0.2], [0.01; 4]);
+        let c = f.carry(&Vector4::new(0.4, -0.2, 1.0, 2.0), 0.25);
+        let expect = Vector4::new(1.1, 0.95, 0.65, 0.3);
+        assert!((c.z - expect).norm() < 1e-12, "{}", c.z);
+        assert_eq!((c.t_meas_us, c.var), (f.t_meas_us, f.var));
+    }
+
+    /// Under `Carried` a kept radar fix moves with the estimated velocity (1 m/s along x, no
+    /// acceleration: +1 mm per 1 ms tick) and expires once older than its age limit.
+    #[test]
+    fn kept_fix_is_carried_each_tick_and_expires() {
+        let mut cfg = EstimatorConfig::<f64> {
+            calibration_samples: 0,
+            ..EstimatorConfig::default()
+        };
+        cfg.ekf.measurement = MeasurementPolicy::Carried {
+            uwb_max_age_us: 10_000,
+            radar_max_age_us: 5_000,
+        };
+        let mut est = Estimator::new(EstimatorKind::Feel, &cfg, Vector2::zeros(), 0.0).unwrap();
+        let imu = |t_us| ImuSample {
+            t_us,
+            accel_body_mps2: Vector2::zeros(),
+            gyro_z_radps: 0.0,
+        };
+        est.on_imu(&imu(0)).unwrap();
+        est.push_radar(&RadarFix {
+            t_us: 1000,
+            t_meas_us: 1000,
+            position_m: Vector2::new(2.0, 3.0),
+            velocity_mps: Vector2::new(1.0, 0.0),
+            position_var_m2: Vector2::repeat(1e-2),
+            velocity_var_m2ps2: Vector2::repeat(1e-2),
+            nearest_m: None,
+        });
+        est.on_imu(&imu(1000)).unwrap();
+        let vx = est.ekf.x[2];
+        let z0 = est.last_radar.unwrap().z[0];
+        assert_eq!(z0, 2.0);
+        for k in 2..=6 {
+            est.on_imu(&imu(k * 1000)).unwrap();
+        }
+        // Five ticks at the (constant, no acceleration) estimated velocity.
+        let z5 = est.last_radar.unwrap().z[0];
+        assert!(
+            (z5 - (2.0 + 5.0 * 1e-3 * vx)).abs() < 1e-12,
+            "{z5} vs vx {vx}"
+        );
+        est.on_imu(&imu(7000)).unwrap();
+        assert!(
+            est.last_radar.is_none(),
+            "6 ms old fix outlives its 5 ms limit"
+        );
+    }
+
+    /// The paper's u as printed: heading π/2, forward acceleration 1 m/s² drives v_x by
+    /// sin(π/2)·Δt and x by ½Δt²·a_bx; the world reading drives v_y instead.
+    #[test]
+    fn control_input_readings() {
+        let a = Vector2::new(1.0, 0.0);
+        let h = core::f64::consts::FRAC_PI_2;
+        let lit_u = control(ControlInput::PaperLiteral, &a, h);
+        assert!((lit_u - Vector4::new(1.0, 0.0, 1.0, 0.0)).norm() < 1e-12);
+        let world = control(ControlInput::World, &a, h);
+        assert!((world - Vector4::new(0.0, 1.0, 0.0, 1.0)).norm() < 1e-12);
     }
 }
