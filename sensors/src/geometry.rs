@@ -84,3 +84,420 @@ pub struct Scene {
     /// Round obstacles.
     pub circles: Vec<Circle>,
 }
+
+/// How a material looks to the AWR1843 radar (77–81 GHz) and to DW1000 UWB ranging
+/// (channel 5, 6.5 GHz). One row per [`Material`] in [`Material::props`]; sources and the
+/// derivation of every column are in `docs/sensors.md` ("Materials").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MaterialProps {
+    /// Radar backscatter at normal incidence relative to a perfect conductor, dB
+    /// (`10 log10 |Γ|²`, Γ the Fresnel reflection coefficient from the ITU-R P.2040-3
+    /// Table 3 permittivity at 79 GHz).
+    pub radar_reflectivity_db: f64,
+    /// Nominal thickness of a wall or panel of this material, m; a UWB crossing of a thin
+    /// wall counts this thickness, and the per-crossing UWB numbers below refer to it.
+    pub nominal_thickness_m: f64,
+    /// Mean of the exponential NLOS range bias added by one crossing of the nominal
+    /// thickness, m.
+    pub uwb_nlos_bias_mean_m: f64,
+    /// Extra Gaussian range spread added by one crossing, m.
+    pub uwb_nlos_sigma_m: f64,
+    /// Probability that one crossing drops the range measurement altogether.
+    pub uwb_dropout_probability: f64,
+    /// First-path attenuation of one crossing at 6.5 GHz, dB (ITU-R P.2040-3 conductivity,
+    /// plus reflection loss); it lowers the received level and widens the first-path gap.
+    pub uwb_attenuation_db: f64,
+}
+
+impl Material {
+    /// Every material, in declaration order.
+    pub const ALL: [Material; 6] = [
+        Material::Concrete,
+        Material::Drywall,
+        Material::Wood,
+        Material::Metal,
+        Material::Glass,
+        Material::Plant,
+    ];
+
+    /// The material's radar and UWB properties: the one table of the crate (see
+    /// `docs/sensors.md`, "Materials", for the sources and the derivation of each value).
+    pub const fn props(self) -> MaterialProps {
+        // Radar: ε' from ITU-R P.2040-3 Table 3 (concrete 5.24, plasterboard 2.73,
+        // wood 1.99, glass 6.31, metal: conductor); |Γ| = |1 − √ε'| / (1 + √ε').
+        // UWB attenuation: ITU-R P.2040-3 σ = c·f^d at 6.5 GHz, α = 1636·σ/√ε' dB/m times the
+        // nominal thickness, plus reflection loss. NLOS bias means: engineering estimates
+        // within DESIGN.md "Sensor facts" (tens of cm through wood or people, up to ~1 m
+        // through walls or metal).
+        match self {
+            Material::Concrete => MaterialProps {
+                radar_reflectivity_db: -8.1,
+                nominal_thickness_m: 0.15,
+                uwb_nlos_bias_mean_m: 0.50,
+                uwb_nlos_sigma_m: 0.15,
+                uwb_dropout_probability: 0.30,
+                uwb_attenuation_db: 22.0,
+            },
+            Material::Drywall => MaterialProps {
+                radar_reflectivity_db: -12.2,
+                nominal_thickness_m: 0.10,
+                uwb_nlos_bias_mean_m: 0.10,
+                uwb_nlos_sigma_m: 0.04,
+                uwb_dropout_probability: 0.03,
+                uwb_attenuation_db: 3.0,
+            },
+            Material::Wood => MaterialProps {
+                radar_reflectivity_db: -15.4,
+                nominal_thickness_m: 0.04,
+                uwb_nlos_bias_mean_m: 0.20,
+                uwb_nlos_sigma_m: 0.08,
+                uwb_dropout_probability: 0.05,
+                uwb_attenuation_db: 6.0,
+            },
+            Material::Metal => MaterialProps {
+                radar_reflectivity_db: 0.0,
+                nominal_thickness_m: 0.002,
+                uwb_nlos_bias_mean_m: 0.80,
+                uwb_nlos_sigma_m: 0.30,
+                uwb_dropout_probability: 0.50,
+                uwb_attenuation_db: 30.0,
+            },
+            Material::Glass => MaterialProps {
+                radar_reflectivity_db: -7.3,
+                nominal_thickness_m: 0.01,
+                uwb_nlos_bias_mean_m: 0.05,
+                uwb_nlos_sigma_m: 0.02,
+                uwb_dropout_probability: 0.01,
+                uwb_attenuation_db: 2.0,
+            },
+            Material::Plant => MaterialProps {
+                radar_reflectivity_db: -15.0,
+                nominal_thickness_m: 0.30,
+                uwb_nlos_bias_mean_m: 0.15,
+                uwb_nlos_sigma_m: 0.05,
+                uwb_dropout_probability: 0.05,
+                uwb_attenuation_db: 5.0,
+            },
+        }
+    }
+}
+
+/// 2-D cross product (z component).
+#[inline]
+pub(crate) fn cross(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Distance along the unit ray `o + t·d` to the segment `a`–`b` (`a`, `b` relative to `o`),
+/// if it hits with `0 < t < max_m`.
+#[inline]
+pub(crate) fn ray_segment(
+    d: Vector2<f64>,
+    a: Vector2<f64>,
+    b: Vector2<f64>,
+    max_m: f64,
+) -> Option<f64> {
+    let e = b - a;
+    let den = cross(d, e);
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    let t = cross(a, e) / den;
+    let u = cross(a, d) / den;
+    (t > 1e-9 && t < max_m && (0.0..=1.0).contains(&u)).then_some(t)
+}
+
+/// Distance along the unit ray from the origin to the circle of centre `c` (relative to the
+/// ray's origin) and radius `r`, if it hits from outside with `0 < t < max_m`.
+#[inline]
+pub(crate) fn ray_circle(d: Vector2<f64>, c: Vector2<f64>, r: f64, max_m: f64) -> Option<f64> {
+    let b = d.dot(&c);
+    let disc = r * r - (c.norm_squared() - b * b);
+    if disc < 0.0 {
+        return None;
+    }
+    let t = b - disc.sqrt();
+    (t > 1e-9 && t < max_m).then_some(t)
+}
+
+/// Unit normal of the segment direction `e`, turned to face the point `toward` (relative to
+/// any point of the segment).
+#[inline]
+pub(crate) fn facing_normal(e: Vector2<f64>, toward: Vector2<f64>) -> Vector2<f64> {
+    let n = Vector2::new(-e.y, e.x) / e.norm();
+    if n.dot(&toward) < 0.0 { -n } else { n }
+}
+
+/// The edges of a closed outline: consecutive vertices, then the last back to the first.
+pub(crate) fn outline_edges(
+    points: &[Point2<f64>],
+) -> impl Iterator<Item = (Point2<f64>, Point2<f64>)> + '_ {
+    let closing = match points {
+        [first, .., last] => Some((*last, *first)),
+        _ => None,
+    };
+    points.windows(2).map(|w| (w[0], w[1])).chain(closing)
+}
+
+/// Signed area of a closed polygon, m² (positive when counter-clockwise).
+pub(crate) fn signed_area(points: &[Point2<f64>]) -> f64 {
+    let n = points.len();
+    (0..n)
+        .map(|i| {
+            let (p, q) = (points[i], points[(i + 1) % n]);
+            p.x * q.y - q.x * p.y
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
+/// Parameters `t ∈ [0, 1]` where the segment `a + t (b − a)` enters and leaves the circle.
+fn circle_chord(a: Point2<f64>, b: Point2<f64>, circle: &Circle) -> Option<(f64, f64)> {
+    let d = b - a;
+    let f = a - circle.center;
+    let (qa, qb, qc) = (
+        d.norm_squared(),
+        2.0 * f.dot(&d),
+        f.norm_squared() - circle.radius_m * circle.radius_m,
+    );
+    let disc = qb * qb - 4.0 * qa * qc;
+    if qa <= 0.0 || disc <= 0.0 {
+        return None;
+    }
+    let s = disc.sqrt();
+    let t0 = ((-qb - s) / (2.0 * qa)).max(0.0);
+    let t1 = ((-qb + s) / (2.0 * qa)).min(1.0);
+    (t1 > t0).then_some((t0, t1))
+}
+
+/// Fraction of the segment `a`–`b` inside the closed polygon. Along the infinite line every
+/// inside interval starts at an entry and ends at an exit, so clamping each crossing to
+/// `[0, 1]` and summing `exit − entry` gives the inside length without a point-in-polygon test.
+fn polygon_chord_fraction(a: Point2<f64>, b: Point2<f64>, poly: &Polygon) -> f64 {
+    let n = poly.points.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let orientation = signed_area(&poly.points).signum();
+    let d = b - a;
+    let mut fraction = 0.0;
+    for i in 0..n {
+        let (p, q) = (poly.points[i], poly.points[(i + 1) % n]);
+        let e = q - p;
+        let den = cross(d, e);
+        if den.abs() < 1e-15 {
+            continue;
+        }
+        let ap = p - a;
+        let u = cross(ap, d) / den;
+        if !(0.0..1.0).contains(&u) {
+            continue;
+        }
+        let t = (cross(ap, e) / den).clamp(0.0, 1.0);
+        // For a counter-clockwise outline the outward normal of edge e is (e.y, −e.x): the
+        // line leaves the polygon where d·(e.y, −e.x) = cross(d, e) > 0.
+        if den * orientation > 0.0 {
+            fraction += t;
+        } else {
+            fraction -= t;
+        }
+    }
+    fraction.max(0.0)
+}
+
+impl Geometry for Scene {
+    fn ray_cast(&self, origin: Point2<f64>, dir: Vector2<f64>, max_m: f64) -> Option<RayHit> {
+        let mut best: Option<RayHit> = None;
+        let mut limit = max_m;
+        let edges = self.segments.iter().map(|s| (s.a, s.b, s.material)).chain(
+            self.polygons
+                .iter()
+                .flat_map(|p| outline_edges(&p.points).map(move |(a, b)| (a, b, p.material))),
+        );
+        for (a, b, material) in edges {
+            let (ra, rb) = (a - origin, b - origin);
+            if let Some(t) = ray_segment(dir, ra, rb, limit) {
+                limit = t;
+                best = Some(RayHit {
+                    distance_m: t,
+                    normal: facing_normal(rb - ra, -ra),
+                    material,
+                });
+            }
+        }
+        for c in &self.circles {
+            let rc = c.center - origin;
+            if let Some(t) = ray_circle(dir, rc, c.radius_m, limit) {
+                limit = t;
+                best = Some(RayHit {
+                    distance_m: t,
+                    normal: (dir * t - rc) / c.radius_m,
+                    material: c.material,
+                });
+            }
+        }
+        best
+    }
+
+    fn crossings(&self, a: Point2<f64>, b: Point2<f64>, visit: &mut dyn FnMut(Material, f64)) {
+        let d = b - a;
+        for s in &self.segments {
+            if ray_segment_param(a, d, s.a, s.b).is_some() {
+                visit(s.material, s.material.props().nominal_thickness_m);
+            }
+        }
+        let length = d.norm();
+        for p in &self.polygons {
+            let f = polygon_chord_fraction(a, b, p);
+            if f > 0.0 {
+                visit(p.material, f * length);
+            }
+        }
+        for c in &self.circles {
+            if let Some((t0, t1)) = circle_chord(a, b, c) {
+                visit(c.material, (t1 - t0) * length);
+            }
+        }
+    }
+}
+
+/// Parameter `t ∈ [0, 1]` where the segment `a + t·d` crosses the segment `p`–`q`, if it does.
+fn ray_segment_param(
+    a: Point2<f64>,
+    d: Vector2<f64>,
+    p: Point2<f64>,
+    q: Point2<f64>,
+) -> Option<f64> {
+    let e = q - p;
+    let den = cross(d, e);
+    if den.abs() < 1e-15 {
+        return None;
+    }
+    let ap = p - a;
+    let t = cross(ap, e) / den;
+    let u = cross(ap, d) / den;
+    ((0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u)).then_some(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_square(material: Material) -> Polygon {
+        let p = Point2::new;
+        Polygon {
+            points: vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+            material,
+        }
+    }
+
+    fn lengths(scene: &Scene, a: (f64, f64), b: (f64, f64)) -> Vec<(Material, f64)> {
+        let mut out = Vec::new();
+        scene.crossings(Point2::new(a.0, a.1), Point2::new(b.0, b.1), &mut |m, l| {
+            out.push((m, l));
+        });
+        out
+    }
+
+    #[test]
+    fn crossings_measure_chords() {
+        let square = Scene {
+            polygons: vec![unit_square(Material::Wood)],
+            ..Scene::default()
+        };
+        // Through, starting inside, ending inside, missing; both orientations of the outline.
+        assert!((lengths(&square, (-1.0, 0.5), (2.0, 0.5))[0].1 - 1.0).abs() < 1e-12);
+        assert!((lengths(&square, (0.5, 0.5), (2.0, 0.5))[0].1 - 0.5).abs() < 1e-12);
+        assert!(
+            (lengths(&square, (-1.0, -1.0), (0.5, 0.5))[0].1 - 0.5 * 2f64.sqrt()).abs() < 1e-12
+        );
+        assert!(lengths(&square, (-1.0, 2.0), (2.0, 2.0)).is_empty());
+        let mut cw = unit_square(Material::Wood);
+        cw.points.reverse();
+        let cw = Scene {
+            polygons: vec![cw],
+            ..Scene::default()
+        };
+        // From (−1, 0.25) to (2, 0.75): slope 1/6, inside for x ∈ [0, 1]: √(1 + 1/36).
+        assert!(
+            (lengths(&cw, (-1.0, 0.25), (2.0, 0.75))[0].1 - (1.0f64 + 1.0 / 36.0).sqrt()).abs()
+                < 1e-12
+        );
+        let circle = Scene {
+            circles: vec![Circle {
+                center: Point2::origin(),
+                radius_m: 1.0,
+                material: Material::Plant,
+            }],
+            ..Scene::default()
+        };
+        // Chord at offset 0.6 from the centre: 2·√(1 − 0.36) = 1.6.
+        assert!((lengths(&circle, (-2.0, 0.6), (2.0, 0.6))[0].1 - 1.6).abs() < 1e-12);
+        let wall = Scene {
+            segments: vec![Segment {
+                a: Point2::new(0.0, -1.0),
+                b: Point2::new(0.0, 1.0),
+                material: Material::Drywall,
+            }],
+            ..Scene::default()
+        };
+        assert_eq!(
+            lengths(&wall, (-1.0, 0.0), (1.0, 0.0)),
+            vec![(
+                Material::Drywall,
+                Material::Drywall.props().nominal_thickness_m
+            )]
+        );
+        assert!(lengths(&wall, (-1.0, 2.0), (1.0, 2.0)).is_empty());
+    }
+
+    #[test]
+    fn ray_cast_finds_first_surface_and_its_normal() {
+        let scene = Scene {
+            segments: vec![Segment {
+                a: Point2::new(5.0, -5.0),
+                b: Point2::new(5.0, 5.0),
+                material: Material::Concrete,
+            }],
+            polygons: vec![],
+            circles: vec![Circle {
+                center: Point2::new(3.0, 0.0),
+                radius_m: 0.5,
+                material: Material::Metal,
+            }],
+        };
+        let hit = scene
+            .ray_cast(Point2::origin(), Vector2::x(), 10.0)
+            .unwrap();
+        assert!((hit.distance_m - 2.5).abs() < 1e-12);
+        assert_eq!(hit.material, Material::Metal);
+        assert!((hit.normal - (-Vector2::x())).norm() < 1e-12);
+        let dir = Vector2::new(1.0, 0.2).normalize();
+        let hit = scene.ray_cast(Point2::new(0.0, 2.0), dir, 10.0).unwrap();
+        assert!((hit.distance_m - 5.0 * 1.04f64.sqrt()).abs() < 1e-12);
+        assert_eq!(hit.material, Material::Concrete);
+        assert!(
+            scene
+                .ray_cast(Point2::origin(), Vector2::x(), 2.0)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn reflectivity_follows_fresnel_from_itu_permittivity() {
+        // |Γ|² at normal incidence from ITU-R P.2040-3 ε' (second computation of the table).
+        for (m, eps) in [
+            (Material::Concrete, 5.24),
+            (Material::Drywall, 2.73),
+            (Material::Wood, 1.99),
+            (Material::Glass, 6.31),
+        ] {
+            let n: f64 = f64::sqrt(eps);
+            let db = 20.0 * ((n - 1.0) / (n + 1.0)).log10();
+            assert!(
+                (m.props().radar_reflectivity_db - db).abs() < 0.06,
+                "{m:?}: {db}"
+            );
+        }
+    }
+}

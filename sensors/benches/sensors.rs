@@ -1,0 +1,138 @@
+//! Seeded benchmarks of the sensor models (issue 4 goals: radar frame ≤ 10 µs with the
+//! default ray count in E2-like geometry, UWB fix ≤ 2 µs, IMU sample ≤ 50 ns; medians).
+//!
+//! `cargo bench -p feel-sensors --bench sensors -- --warm-up-time 1 --measurement-time 3`
+
+// criterion_group! generates an undocumented public function.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use feel_sensors::GroundTruth;
+use feel_sensors::geometry::{Circle, Material, Polygon, Scene, Segment};
+use feel_sensors::imu::{Mpu6050, Mpu6050Params};
+use feel_sensors::radar::{Awr1843, Awr1843Params};
+use feel_sensors::uwb::{Dwm1001, Dwm1001Params};
+use nalgebra::{Point2, Vector2};
+
+/// E2-like: a 12 m × 8 m concrete room, six desks and cabinets, six plants and columns
+/// (4 walls + 24 edges + 6 circles).
+fn e2() -> Scene {
+    let p = |x: f64, y: f64| Point2::new(x, y);
+    let corners = [p(0.0, 0.0), p(12.0, 0.0), p(12.0, 8.0), p(0.0, 8.0)];
+    let segments = (0..4)
+        .map(|i| Segment {
+            a: corners[i],
+            b: corners[(i + 1) % 4],
+            material: Material::Concrete,
+        })
+        .collect();
+    let block = |cx: f64, cy: f64, w: f64, h: f64, material| Polygon {
+        points: vec![
+            p(cx - w / 2.0, cy - h / 2.0),
+            p(cx + w / 2.0, cy - h / 2.0),
+            p(cx + w / 2.0, cy + h / 2.0),
+            p(cx - w / 2.0, cy + h / 2.0),
+        ],
+        material,
+    };
+    let polygons = vec![
+        block(4.0, 1.5, 1.6, 0.8, Material::Wood),
+        block(8.0, 1.5, 1.6, 0.8, Material::Wood),
+        block(4.0, 6.5, 1.6, 0.8, Material::Wood),
+        block(8.0, 6.5, 1.6, 0.8, Material::Metal),
+        block(11.0, 4.0, 0.6, 1.2, Material::Metal),
+        block(1.0, 7.0, 1.0, 0.5, Material::Wood),
+    ];
+    let circle = |x, y, r, material| Circle {
+        center: p(x, y),
+        radius_m: r,
+        material,
+    };
+    let circles = vec![
+        circle(6.0, 2.8, 0.25, Material::Plant),
+        circle(6.0, 5.2, 0.25, Material::Plant),
+        circle(9.5, 3.0, 0.3, Material::Concrete),
+        circle(9.5, 5.0, 0.3, Material::Concrete),
+        circle(2.5, 2.5, 0.2, Material::Plant),
+        circle(2.5, 5.5, 0.2, Material::Plant),
+    ];
+    Scene {
+        segments,
+        polygons,
+        circles,
+    }
+}
+
+fn truth(k: u64, speed: f64) -> GroundTruth {
+    let s = speed * k as f64 / 130.0;
+    let heading = 0.3 * (s * 0.5).sin();
+    GroundTruth {
+        t_us: k * 7_692,
+        position_m: Point2::new(1.5 + s % 8.0, 4.0 + 0.5 * (s * 0.7).sin()),
+        heading_rad: heading,
+        velocity_mps: Vector2::new(heading.cos(), heading.sin()) * speed,
+        accel_body_mps2: Vector2::new(0.1, 0.02),
+        yaw_rate_radps: 0.05,
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let scene = e2();
+    let truths: Vec<GroundTruth> = (0..1024).map(|k| truth(k, 1.11)).collect();
+
+    let Ok(mut radar) = Awr1843::new(
+        Awr1843Params::default(),
+        scene.clone(),
+        truths[0].position_m,
+        1,
+    ) else {
+        eprintln!("default radar parameters rejected");
+        return;
+    };
+    let mut k = 0;
+    c.bench_function("radar_frame_e2_default_rays", |b| {
+        b.iter(|| {
+            let t = &truths[k % truths.len()];
+            k += 1;
+            black_box(radar.frame(black_box(t), t.heading_rad))
+        });
+    });
+
+    let anchors = [
+        Point2::new(0.3, 0.3),
+        Point2::new(11.7, 0.3),
+        Point2::new(11.7, 7.7),
+        Point2::new(0.3, 7.7),
+    ];
+    let Ok(mut uwb) = Dwm1001::new(Dwm1001Params::default(), &anchors, 1) else {
+        eprintln!("default UWB parameters rejected");
+        return;
+    };
+    let mut k = 0;
+    c.bench_function("uwb_fix_e2_4_anchors", |b| {
+        b.iter(|| {
+            let mut t = truths[k % truths.len()];
+            t.t_us = k as u64 * 100_000;
+            k += 1;
+            black_box(uwb.measure(black_box(&t), &scene))
+        });
+    });
+
+    let Ok(mut imu) = Mpu6050::new(Mpu6050Params::default(), 1) else {
+        eprintln!("default IMU parameters rejected");
+        return;
+    };
+    let mut k = 0;
+    c.bench_function("imu_sample", |b| {
+        b.iter(|| {
+            let t = &truths[k % truths.len()];
+            k += 1;
+            black_box(imu.sample(black_box(t)))
+        });
+    });
+}
+
+criterion_group!(sensor_benches, benches);
+criterion_main!(sensor_benches);

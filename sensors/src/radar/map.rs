@@ -1,0 +1,477 @@
+//! The radar's view of the map, built once: the scene flattened into edges and discs, a fan
+//! caster that intersects the whole ray fan with each primitive over the rays it subtends
+//! (no per-ray search structure), and a uniform grid of candidate primitives for the ICP's
+//! point-to-surface association.
+
+use nalgebra::{Point2, Vector2};
+
+use crate::geometry::{Material, Scene, facing_normal, ray_circle, ray_segment, signed_area};
+
+/// A straight edge of the map.
+#[derive(Clone, Copy, Debug)]
+struct Edge {
+    a: Point2<f64>,
+    b: Point2<f64>,
+    /// Outward unit normal of a closed outline's edge (seen only from outside); `None` for a
+    /// thin wall, seen from both sides.
+    outward: Option<Vector2<f64>>,
+    material: Material,
+}
+
+/// A round obstacle of the map.
+#[derive(Clone, Copy, Debug)]
+struct Disc {
+    center: Point2<f64>,
+    radius_m: f64,
+    material: Material,
+}
+
+/// The nearest ray hit found so far for one ray of the fan.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FanHit {
+    /// Distance, m (`f64::INFINITY`: no hit yet).
+    pub distance_m: f64,
+    /// Unit surface normal facing the sensor.
+    pub normal: Vector2<f64>,
+    /// Material hit.
+    pub material: Material,
+}
+
+impl FanHit {
+    pub(crate) const NONE: FanHit = FanHit {
+        distance_m: f64::INFINITY,
+        normal: Vector2::new(0.0, 0.0),
+        material: Material::Concrete,
+    };
+}
+
+/// A map surface point matched to a measured point: closest point and unit normal.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Match {
+    /// Closest surface point, m.
+    pub point: Point2<f64>,
+    /// Unit normal of the surface there.
+    pub normal: Vector2<f64>,
+}
+
+/// Flattened map with its association grid.
+#[derive(Clone, Debug)]
+pub(crate) struct RadarMap {
+    edges: Vec<Edge>,
+    discs: Vec<Disc>,
+    /// Lower-left corner of the grid, m.
+    origin: Point2<f64>,
+    cell_m: f64,
+    nx: usize,
+    ny: usize,
+    /// CSR offsets into `items`, one per cell plus one.
+    offsets: Vec<u32>,
+    /// Primitive indices: `< edges.len()` an edge, else a disc.
+    items: Vec<u32>,
+}
+
+/// Wraps an angle to (−π, π].
+#[inline]
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    let w = a - TAU * ((a + PI) / TAU).floor();
+    if w <= -PI { w + TAU } else { w }
+}
+
+/// atan2 within 2.1e-4 rad (polynomial of atan on [0, 1]); only used to find which rays
+/// of the fan a primitive covers, with a margin of one ray.
+#[inline]
+fn fast_atan2(y: f64, x: f64) -> f64 {
+    use core::f64::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (mn, mx) = if ax > ay { (ay, ax) } else { (ax, ay) };
+    if mx == 0.0 {
+        return 0.0;
+    }
+    let a = mn / mx;
+    let s = a * a;
+    let mut r = ((-0.046_496_474_9 * s + 0.159_314_22) * s - 0.327_622_764) * s * a + a;
+    if ay > ax {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 { -r } else { r }
+}
+
+/// The fan: `rays` directions from `-half_fov` to `+half_fov` (sensor frame), one step apart.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Fan {
+    pub half_fov_rad: f64,
+    pub step_rad: f64,
+    pub rays: usize,
+}
+
+impl Fan {
+    /// Azimuth of ray `j` in the sensor frame, rad.
+    #[inline]
+    pub(crate) fn azimuth(&self, j: usize) -> f64 {
+        -self.half_fov_rad + self.step_rad * j as f64
+    }
+
+    /// Rays whose azimuth may fall in `[lo, hi]` (sensor frame), with one ray of margin.
+    #[inline]
+    fn rays_in(&self, lo: f64, hi: f64) -> core::ops::Range<usize> {
+        let first = ((lo + self.half_fov_rad) / self.step_rad - 1.0)
+            .ceil()
+            .max(0.0);
+        let last = ((hi + self.half_fov_rad) / self.step_rad + 1.0).floor();
+        if last < 0.0 || first >= self.rays as f64 {
+            return 0..0;
+        }
+        first as usize..(last as usize + 1).min(self.rays)
+    }
+}
+
+impl RadarMap {
+    /// Flattens `scene`; the grid stores, per cell of `cell_m`, every primitive that can be
+    /// the nearest one to a point of the cell and lie within `gate_m` of it.
+    pub(crate) fn new(scene: &Scene, cell_m: f64, gate_m: f64) -> Self {
+        let mut edges: Vec<Edge> = scene
+            .segments
+            .iter()
+            .map(|s| Edge {
+                a: s.a,
+                b: s.b,
+                outward: None,
+                material: s.material,
+            })
+            .collect();
+        for p in &scene.polygons {
+            let n = p.points.len();
+            let orientation = signed_area(&p.points).signum();
+            for i in 0..n {
+                let (a, b) = (p.points[i], p.points[(i + 1) % n]);
+                let e = b - a;
+                let len = e.norm();
+                if len > 0.0 {
+                    // Counter-clockwise outline: outward normal (e.y, −e.x).
+                    let outward = Vector2::new(e.y, -e.x) * (orientation / len);
+                    edges.push(Edge {
+                        a,
+                        b,
+                        outward: Some(outward),
+                        material: p.material,
+                    });
+                }
+            }
+        }
+        let discs: Vec<Disc> = scene
+            .circles
+            .iter()
+            .map(|c| Disc {
+                center: c.center,
+                radius_m: c.radius_m,
+                material: c.material,
+            })
+            .collect();
+        let mut map = Self {
+            edges,
+            discs,
+            origin: Point2::origin(),
+            cell_m,
+            nx: 0,
+            ny: 0,
+            offsets: vec![0],
+            items: vec![],
+        };
+        map.build_grid(gate_m);
+        map
+    }
+
+    fn primitives(&self) -> usize {
+        self.edges.len() + self.discs.len()
+    }
+
+    /// Distance from `p` to primitive `k`, m.
+    fn distance(&self, k: usize, p: Point2<f64>) -> f64 {
+        if let Some(e) = self.edges.get(k) {
+            let ab = e.b - e.a;
+            let t = ((p - e.a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
+            (p - (e.a + ab * t)).norm()
+        } else {
+            let d = &self.discs[k - self.edges.len()];
+            ((p - d.center).norm() - d.radius_m).abs()
+        }
+    }
+
+    fn build_grid(&mut self, gate_m: f64) {
+        let points = self
+            .edges
+            .iter()
+            .flat_map(|e| [e.a, e.b])
+            .chain(self.discs.iter().flat_map(|d| {
+                [
+                    d.center - Vector2::repeat(d.radius_m),
+                    d.center + Vector2::repeat(d.radius_m),
+                ]
+            }));
+        let (mut lo, mut hi) = (
+            Point2::new(f64::INFINITY, f64::INFINITY),
+            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
+        for p in points {
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        }
+        if self.primitives() == 0 {
+            return;
+        }
+        let margin = gate_m + self.cell_m;
+        // At most 2^20 cells: a coarser grid for a huge map.
+        let extent = hi - lo + Vector2::repeat(2.0 * margin);
+        self.cell_m = self
+            .cell_m
+            .max((extent.x * extent.y / f64::from(1u32 << 20)).sqrt());
+        self.origin = lo - Vector2::repeat(margin);
+        self.nx = (extent.x / self.cell_m).ceil() as usize;
+        self.ny = (extent.y / self.cell_m).ceil() as usize;
+        let half_diag = self.cell_m * core::f64::consts::SQRT_2 / 2.0;
+        let mut dist = vec![0.0; self.primitives()];
+        self.offsets = Vec::with_capacity(self.nx * self.ny + 1);
+        self.offsets.push(0);
+        for iy in 0..self.ny {
+            for ix in 0..self.nx {
+                let c = self.origin
+                    + Vector2::new(
+                        (ix as f64 + 0.5) * self.cell_m,
+                        (iy as f64 + 0.5) * self.cell_m,
+                    );
+                for (k, d) in dist.iter_mut().enumerate() {
+                    *d = self.distance(k, c);
+                }
+                let nearest = dist.iter().copied().fold(f64::INFINITY, f64::min);
+                let bound = (nearest + 2.0 * half_diag).min(gate_m + half_diag);
+                self.items.extend(
+                    dist.iter()
+                        .enumerate()
+                        .filter(|&(_, &d)| d <= bound)
+                        .map(|(k, _)| k as u32),
+                );
+                self.offsets.push(self.items.len() as u32);
+            }
+        }
+    }
+
+    /// The map surface nearest to `p` within `gate_m`, if any.
+    #[inline]
+    pub(crate) fn nearest(&self, p: Point2<f64>, gate_m: f64) -> Option<Match> {
+        let rel = (p - self.origin) / self.cell_m;
+        if !(rel.x >= 0.0 && rel.y >= 0.0) {
+            return None;
+        }
+        let (ix, iy) = (rel.x as usize, rel.y as usize);
+        if ix >= self.nx || iy >= self.ny {
+            return None;
+        }
+        let cell = iy * self.nx + ix;
+        let mut best: Option<(f64, Match)> = None;
+        for &k in &self.items[self.offsets[cell] as usize..self.offsets[cell + 1] as usize] {
+            let k = k as usize;
+            let (d, m) = if let Some(e) = self.edges.get(k) {
+                let ab = e.b - e.a;
+                let t = ((p - e.a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
+                let q = e.a + ab * t;
+                let n = Vector2::new(-ab.y, ab.x) / ab.norm().max(1e-18);
+                (
+                    (p - q).norm(),
+                    Match {
+                        point: q,
+                        normal: n,
+                    },
+                )
+            } else {
+                let disc = &self.discs[k - self.edges.len()];
+                let v = p - disc.center;
+                let r = v.norm().max(1e-12);
+                let n = v / r;
+                (
+                    (r - disc.radius_m).abs(),
+                    Match {
+                        point: disc.center + n * disc.radius_m,
+                        normal: n,
+                    },
+                )
+            };
+            if d <= gate_m && best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, m));
+            }
+        }
+        best.map(|(_, m)| m)
+    }
+
+    /// Casts the whole fan from `origin` at `heading_rad` into `hits` (one per ray, reset
+    /// here); `dirs` are the rays' world-frame unit directions.
+    pub(crate) fn cast_fan(
+        &self,
+        origin: Point2<f64>,
+        heading_rad: f64,
+        fan: &Fan,
+        dirs: &[Vector2<f64>],
+        max_m: f64,
+        hits: &mut [FanHit],
+    ) {
+        hits.fill(FanHit::NONE);
+        let max2 = max_m * max_m;
+        for e in &self.edges {
+            let (ra, rb) = (e.a - origin, e.b - origin);
+            let ab = rb - ra;
+            if e.outward.is_some_and(|n| n.dot(&ra) >= 0.0) {
+                continue; // back face of a closed outline
+            }
+            let t = (-ra.dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
+            if (ra + ab * t).norm_squared() > max2 {
+                continue;
+            }
+            let angle_a = fast_atan2(ra.y, ra.x);
+            let aa = wrap_angle(angle_a - heading_rad);
+            let delta = wrap_angle(fast_atan2(rb.y, rb.x) - angle_a);
+            let range = if delta.abs() > 0.9 * core::f64::consts::PI {
+                0..fan.rays // passes (almost) through the sensor: test every ray
+            } else {
+                let lo = if delta >= 0.0 { aa } else { aa + delta };
+                fan.rays_in(lo, lo + delta.abs())
+            };
+            let normal = facing_normal(ab, -ra);
+            for j in range {
+                if let Some(t) = ray_segment(dirs[j], ra, rb, hits[j].distance_m.min(max_m)) {
+                    hits[j] = FanHit {
+                        distance_m: t,
+                        normal,
+                        material: e.material,
+                    };
+                }
+            }
+        }
+        for d in &self.discs {
+            let rc = d.center - origin;
+            let dist = rc.norm();
+            if dist <= d.radius_m || dist - d.radius_m > max_m {
+                continue;
+            }
+            let centre = wrap_angle(fast_atan2(rc.y, rc.x) - heading_rad);
+            let half = (d.radius_m / dist).asin();
+            for j in fan.rays_in(centre - half, centre + half) {
+                if let Some(t) = ray_circle(dirs[j], rc, d.radius_m, hits[j].distance_m.min(max_m))
+                {
+                    hits[j] = FanHit {
+                        distance_m: t,
+                        normal: (dirs[j] * t - rc) / d.radius_m,
+                        material: d.material,
+                    };
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Circle, Geometry, Polygon, Segment};
+
+    fn scene() -> Scene {
+        let w = |a: (f64, f64), b: (f64, f64)| Segment {
+            a: Point2::new(a.0, a.1),
+            b: Point2::new(b.0, b.1),
+            material: Material::Concrete,
+        };
+        Scene {
+            segments: vec![
+                w((0.0, 0.0), (8.0, 0.0)),
+                w((8.0, 0.0), (8.0, 6.0)),
+                w((8.0, 6.0), (0.0, 6.0)),
+                w((0.0, 6.0), (0.0, 0.0)),
+            ],
+            polygons: vec![Polygon {
+                points: vec![
+                    Point2::new(4.0, 2.0),
+                    Point2::new(5.0, 2.0),
+                    Point2::new(5.0, 2.6),
+                    Point2::new(4.0, 2.6),
+                ],
+                material: Material::Wood,
+            }],
+            circles: vec![Circle {
+                center: Point2::new(5.5, 4.0),
+                radius_m: 0.3,
+                material: Material::Plant,
+            }],
+        }
+    }
+
+    #[test]
+    fn fan_matches_scene_ray_cast() {
+        // Second method: the generic per-ray cast of `Scene` must agree with the fan.
+        let s = scene();
+        let map = RadarMap::new(&s, 0.2, 0.5);
+        let fan = Fan {
+            half_fov_rad: 60f64.to_radians(),
+            step_rad: 1f64.to_radians(),
+            rays: 121,
+        };
+        for (o, heading) in [
+            ((1.0, 1.0), 0.3),
+            ((6.5, 3.0), 2.5),
+            ((3.0, 5.0), -1.2),
+            ((7.5, 0.5), 3.1),
+        ] {
+            let o = Point2::new(o.0, o.1);
+            let dirs: Vec<_> = (0..fan.rays)
+                .map(|j| {
+                    let a = heading + fan.azimuth(j);
+                    Vector2::new(a.cos(), a.sin())
+                })
+                .collect();
+            let mut hits = vec![FanHit::NONE; fan.rays];
+            map.cast_fan(o, heading, &fan, &dirs, 10.0, &mut hits);
+            for (j, h) in hits.iter().enumerate() {
+                let reference = s.ray_cast(o, dirs[j], 10.0);
+                match reference {
+                    Some(r) => {
+                        assert!(
+                            (r.distance_m - h.distance_m).abs() < 1e-9,
+                            "ray {j}: {} vs {}",
+                            r.distance_m,
+                            h.distance_m
+                        );
+                        assert_eq!(r.material, h.material);
+                        assert!((r.normal - h.normal).norm() < 1e-9);
+                    }
+                    None => assert!(h.distance_m.is_infinite()),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nearest_matches_brute_force() {
+        let s = scene();
+        let map = RadarMap::new(&s, 0.2, 0.5);
+        for i in 0..400 {
+            let p = Point2::new(0.02 * i as f64, 0.013 * i as f64 + 0.1);
+            let brute = (0..map.primitives())
+                .map(|k| map.distance(k, p))
+                .fold(f64::INFINITY, f64::min);
+            match map.nearest(p, 0.5) {
+                Some(m) => assert!(((m.point - p).norm() - brute).abs() < 1e-9, "{p}"),
+                None => assert!(brute > 0.5, "{p}: {brute}"),
+            }
+        }
+    }
+
+    #[test]
+    fn fast_atan2_is_accurate() {
+        for i in 0..1000 {
+            let a = -3.1 + 0.0062 * f64::from(i);
+            let (y, x) = (a.sin() * 2.0, a.cos() * 2.0);
+            assert!((fast_atan2(y, x) - y.atan2(x)).abs() < 2.5e-4);
+        }
+    }
+}

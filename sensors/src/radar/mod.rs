@@ -1,0 +1,762 @@
+//! TI AWR1843 77–81 GHz FMCW radar (AWR1843 datasheet SWRS222; mmWave SDK demo output
+//! format) and the radar's own localization: Doppler ego-velocity and map matching.
+//!
+//! Point cloud: a fan of rays over the field of view is intersected with the map; each first
+//! hit is detected with the probability a CFAR detector has at its SNR (Swerling I:
+//! `P_d = P_fa^(1/(1+SNR))`, Richards, "Fundamentals of Radar Signal Processing" §6.3), the
+//! SNR from the radar equation for an extended surface (`∝ reflectivity · cosⁿθ / R³`);
+//! range and Doppler are reported on their FFT bins as the SDK demo does, with Cramér–Rao
+//! noise `0.551·bin/√SNR` (single-tone frequency estimation); azimuth noise from the angular
+//! resolution and SNR plus a calibration floor; returns from neighbouring rays in one range
+//! bin merge into one point; specular double bounces give ghosts beyond walls; sparse
+//! clutter. Localization: see [`Awr1843::frame`].
+
+mod map;
+
+use feel_fusion::RadarFix;
+use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
+use rand::RngExt;
+use rand_distr::{Exp1, StandardNormal};
+
+use crate::error::{SensorError, non_negative, positive, probability, require};
+use crate::geometry::{Geometry, Material, Scene};
+use crate::rng::{SensorRng, stream};
+use crate::truth::GroundTruth;
+use map::{Fan, FanHit, RadarMap};
+
+const SENSOR: &str = "awr1843";
+
+/// Cramér–Rao factor of single-tone frequency estimation in FFT bins: √12/(2π) per
+/// √(post-FFT SNR) (Kay, "Fundamentals of Statistical Signal Processing I", §3.11).
+const CRLB_BIN_FACTOR: f64 = 0.551;
+
+/// AWR1843 parameters. `Default`: an indoor short-range chirp profile (3.8 GHz sweep, 256
+/// complex samples, 2 TX × 4 RX TDM-MIMO, 64 chirps per TX) and the radar's localization.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Awr1843Params {
+    /// Rays of the simulated fan (uniform over the field of view). 91 = 1.33° apart, ten per
+    /// 15° resolution cell: a 0.25 m plant at 10 m (2.9°) still spans two rays.
+    pub rays: usize,
+    /// Half field of view in azimuth, ° (datasheet: ±60°).
+    pub half_fov_deg: f64,
+    /// Maximum range, m: N_samples·c/(2B) = 256 · 3.9 cm ≈ 10 m.
+    pub max_range_m: f64,
+    /// Range resolution c/(2B), m (3.9 cm at B = 3.8 GHz).
+    pub range_resolution_m: f64,
+    /// Azimuth resolution at boresight, ° (8 virtual antennas: ≈ 2/8 rad ≈ 15°).
+    pub azimuth_resolution_deg: f64,
+    /// Azimuth error floor (antenna calibration), ° σ.
+    pub azimuth_floor_deg: f64,
+    /// Doppler resolution λ/(2·N_chirps·N_tx·T_c), m/s (≈0.1 m/s, DESIGN.md).
+    pub velocity_resolution_mps: f64,
+    /// Unambiguous radial speed N_chirps·Δv/2, m/s; faster returns wrap.
+    pub max_velocity_mps: f64,
+    /// SNR of a perfect conductor at 1 m at normal incidence, dB (calibrated so concrete at
+    /// normal incidence is detected with P_d ≈ 0.5 at 10 m).
+    pub snr_1m_db: f64,
+    /// Exponent n of the backscatter's cosⁿ(incidence) fall-off (2: Lambertian).
+    pub incidence_exponent: i32,
+    /// CFAR false-alarm probability per cell.
+    pub false_alarm_probability: f64,
+    /// Chance that a detected return at grazing incidence on a perfect mirror also shows a
+    /// ghost (scaled by the surface's specular reflection coefficient).
+    pub multipath_probability: f64,
+    /// Mean number of clutter points per frame (Poisson).
+    pub clutter_per_frame: f64,
+    /// Most RANSAC draws for the ego-velocity (it stops early once 90 % of the points agree).
+    pub ransac_iterations: usize,
+    /// RANSAC inlier band on the radial velocity, m/s.
+    pub ransac_threshold_mps: f64,
+    /// ICP iterations of the map match.
+    pub icp_iterations: usize,
+    /// ICP association gate of the first iteration, m (halved from the second on).
+    pub icp_gate_m: f64,
+    /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
+    /// match returns the prior with this σ along directions the map does not constrain.
+    pub prior_sigma_m: f64,
+    /// Map and model error added to every point's σ, m.
+    pub map_sigma_m: f64,
+    /// Fewest matched points for a position fix.
+    pub min_match_points: usize,
+    /// Velocity variance when the Doppler fit fails, (m/s)².
+    pub unknown_velocity_var_m2ps2: f64,
+    /// Fix latency after the frame, µs: on-chip processing ≈1.3 ms (SDK demo inter-frame
+    /// processing) plus a 64-byte fix over the 921 600 Bd UART (0.7 ms).
+    pub latency_us: u64,
+}
+
+impl Default for Awr1843Params {
+    fn default() -> Self {
+        Self {
+            rays: 91,
+            half_fov_deg: 60.0,
+            max_range_m: 10.0,
+            range_resolution_m: 0.039,
+            azimuth_resolution_deg: 15.0,
+            azimuth_floor_deg: 1.0,
+            velocity_resolution_mps: 0.1,
+            max_velocity_mps: 3.2,
+            snr_1m_db: 51.0,
+            incidence_exponent: 2,
+            false_alarm_probability: 1e-6,
+            multipath_probability: 0.1,
+            clutter_per_frame: 1.0,
+            ransac_iterations: 16,
+            ransac_threshold_mps: 0.12,
+            icp_iterations: 6,
+            icp_gate_m: 0.5,
+            prior_sigma_m: 1.0,
+            map_sigma_m: 0.02,
+            min_match_points: 4,
+            unknown_velocity_var_m2ps2: 100.0,
+            latency_us: 2_000,
+        }
+    }
+}
+
+impl Awr1843Params {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SensorError> {
+        require(
+            (2..=4096).contains(&self.rays),
+            SENSOR,
+            "rays",
+            self.rays as f64,
+            "2..=4096",
+        )?;
+        require(
+            self.half_fov_deg > 0.0 && self.half_fov_deg < 90.0,
+            SENSOR,
+            "half_fov_deg",
+            self.half_fov_deg,
+            "in (0, 90)",
+        )?;
+        for (field, value) in [
+            ("max_range_m", self.max_range_m),
+            ("range_resolution_m", self.range_resolution_m),
+            ("azimuth_resolution_deg", self.azimuth_resolution_deg),
+            ("velocity_resolution_mps", self.velocity_resolution_mps),
+            ("max_velocity_mps", self.max_velocity_mps),
+            ("ransac_threshold_mps", self.ransac_threshold_mps),
+            ("icp_gate_m", self.icp_gate_m),
+            ("prior_sigma_m", self.prior_sigma_m),
+            ("map_sigma_m", self.map_sigma_m),
+            (
+                "unknown_velocity_var_m2ps2",
+                self.unknown_velocity_var_m2ps2,
+            ),
+        ] {
+            positive(SENSOR, field, value)?;
+        }
+        for (field, value) in [
+            ("azimuth_floor_deg", self.azimuth_floor_deg),
+            ("clutter_per_frame", self.clutter_per_frame),
+        ] {
+            non_negative(SENSOR, field, value)?;
+        }
+        require(
+            self.snr_1m_db.is_finite(),
+            SENSOR,
+            "snr_1m_db",
+            self.snr_1m_db,
+            "a finite number",
+        )?;
+        require(
+            self.false_alarm_probability > 0.0 && self.false_alarm_probability < 1.0,
+            SENSOR,
+            "false_alarm_probability",
+            self.false_alarm_probability,
+            "in (0, 1)",
+        )?;
+        probability(SENSOR, "multipath_probability", self.multipath_probability)?;
+        require(
+            self.min_match_points >= 2,
+            SENSOR,
+            "min_match_points",
+            self.min_match_points as f64,
+            "at least 2",
+        )?;
+        require(
+            self.icp_iterations >= 1,
+            SENSOR,
+            "icp_iterations",
+            self.icp_iterations as f64,
+            "at least 1",
+        )?;
+        require(
+            self.ransac_iterations >= 1,
+            SENSOR,
+            "ransac_iterations",
+            self.ransac_iterations as f64,
+            "at least 1",
+        )
+    }
+}
+
+/// One detected point as the radar reports it (sensor frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadarPoint {
+    /// Range, m (a multiple of the range resolution).
+    pub range_m: f64,
+    /// Azimuth, rad, counter-clockwise from boresight.
+    pub azimuth_rad: f64,
+    /// Radial velocity, m/s (positive: receding), on the Doppler bins, wrapped at ±v_max.
+    pub radial_mps: f64,
+    /// Detection SNR, dB.
+    pub snr_db: f64,
+    /// Ground truth: a multipath ghost or clutter, not a surface (for display and tests).
+    pub ghost: bool,
+}
+
+impl RadarPoint {
+    /// The point in the world frame for a radar at `position_m` looking along `heading_rad`.
+    pub fn world_position(&self, position_m: Point2<f64>, heading_rad: f64) -> Point2<f64> {
+        let a = heading_rad + self.azimuth_rad;
+        position_m + Vector2::new(a.cos(), a.sin()) * self.range_m
+    }
+}
+
+/// One radar frame: the point cloud and what the radar's localization made of it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadarFrame {
+    /// Detected points.
+    pub points: Vec<RadarPoint>,
+    /// Position (map match) and velocity (Doppler) fix; `None` when the match failed.
+    pub fix: Option<RadarFix<f64>>,
+    /// Range of the nearest static detection, m (ASA's `d`).
+    pub nearest_m: Option<f64>,
+    /// Full position covariance of the match, m² (the fix carries only its diagonal).
+    pub position_cov_m2: Option<Matrix2<f64>>,
+    /// Doppler ego-velocity in the world frame, m/s (`None` when the fit failed), also when
+    /// the map match failed.
+    pub velocity_mps: Option<Vector2<f64>>,
+}
+
+/// Per-point noise of a detection, for the map match's weights.
+#[derive(Clone, Copy, Debug)]
+struct PointNoise {
+    range_var_m2: f64,
+    azimuth_var_rad2: f64,
+}
+
+/// A simulated AWR1843 with its own localization.
+#[derive(Clone, Debug)]
+pub struct Awr1843 {
+    p: Awr1843Params,
+    rng: SensorRng,
+    scene: Scene,
+    map: RadarMap,
+    fan: Fan,
+    /// Sensor-frame unit direction of every ray.
+    ray_dirs: Vec<Vector2<f64>>,
+    /// Linear reflectivity per material (index `Material as usize`).
+    reflectivity: [f64; Material::ALL.len()],
+    snr_1m: f64,
+    ln_pfa: f64,
+    // Per-frame scratch.
+    world_dirs: Vec<Vector2<f64>>,
+    hits: Vec<FanHit>,
+    /// The fan cast from the prior pose, for the visibility test of the match.
+    prior_dirs: Vec<Vector2<f64>>,
+    prior_hits: Vec<FanHit>,
+    noise: Vec<PointNoise>,
+    /// Prior: time, µs, position, velocity (world frame).
+    prior: (u64, Vector2<f64>, Vector2<f64>),
+}
+
+impl Awr1843 {
+    /// A radar seeing `map`, starting its localization at `start_position_m`; noise from
+    /// the stream `"radar"` of `seed`.
+    pub fn new(
+        p: Awr1843Params,
+        map: Scene,
+        start_position_m: Point2<f64>,
+        seed: u64,
+    ) -> Result<Self, SensorError> {
+        p.validate()?;
+        require(
+            start_position_m.x.is_finite() && start_position_m.y.is_finite(),
+            SENSOR,
+            "start_position_m",
+            start_position_m.x + start_position_m.y,
+            "finite coordinates",
+        )?;
+        let half = p.half_fov_deg.to_radians();
+        let fan = Fan {
+            half_fov_rad: half,
+            step_rad: 2.0 * half / (p.rays - 1) as f64,
+            rays: p.rays,
+        };
+        let ray_dirs = (0..p.rays)
+            .map(|j| Vector2::new(fan.azimuth(j).cos(), fan.azimuth(j).sin()))
+            .collect();
+        let reflectivity =
+            Material::ALL.map(|m| 10f64.powf(m.props().radar_reflectivity_db / 10.0));
+        Ok(Self {
+            rng: stream(seed, "radar"),
+            map: RadarMap::new(&map, 0.1, p.icp_gate_m),
+            scene: map,
+            fan,
+            ray_dirs,
+            reflectivity,
+            snr_1m: 10f64.powf(p.snr_1m_db / 10.0),
+            ln_pfa: p.false_alarm_probability.ln(),
+            world_dirs: vec![Vector2::zeros(); p.rays],
+            hits: vec![FanHit::NONE; p.rays],
+            prior_dirs: vec![Vector2::zeros(); p.rays],
+            prior_hits: vec![FanHit::NONE; p.rays],
+            noise: Vec::new(),
+            prior: (0, start_position_m.coords, Vector2::zeros()),
+            p,
+        })
+    }
+
+    /// Linear SNR of a surface of `material` at `range_m` seen at `cos_incidence`.
+    #[inline]
+    fn snr(&self, material: Material, range_m: f64, cos_incidence: f64) -> f64 {
+        self.snr_1m
+            * self.reflectivity[material as usize]
+            * cos_incidence.powi(self.p.incidence_exponent)
+            / (range_m * range_m * range_m)
+    }
+
+    /// One Swerling-I CFAR decision at linear SNR `snr`: the cell's power (signal plus
+    /// noise, exponentially distributed with mean 1 + SNR in noise units) exceeds the
+    /// threshold −ln P_fa; so `P_d = P_fa^(1/(1+SNR))`.
+    #[inline]
+    fn detect(&mut self, snr: f64) -> bool {
+        let power: f64 = self.rng.sample(Exp1);
+        power * (1.0 + snr) > -self.ln_pfa
+    }
+
+    /// Value on bins of width `bin`.
+    #[inline]
+    fn on_bins(v: f64, bin: f64) -> f64 {
+        crate::round(v / bin) * bin
+    }
+
+    /// Doppler as reported: noise, Doppler bins, wrap into [−v_max, v_max).
+    #[inline]
+    fn doppler(&mut self, radial_mps: f64, snr: f64) -> f64 {
+        let dv = self.p.velocity_resolution_mps;
+        let n: f64 = self.rng.sample(StandardNormal);
+        let v = Self::on_bins(radial_mps + CRLB_BIN_FACTOR * dv / snr.sqrt() * n, dv);
+        let span = 2.0 * self.p.max_velocity_mps;
+        v - span * ((v + self.p.max_velocity_mps) / span).floor()
+    }
+
+    /// Range and azimuth as reported for a return at `range_m` on ray `ray`, linear `snr`.
+    #[inline]
+    fn measure(&mut self, range_m: f64, ray: usize, snr: f64) -> (f64, f64, PointNoise) {
+        let dr = self.p.range_resolution_m;
+        let azimuth_rad = self.fan.azimuth(ray);
+        // Resolution widens as 1/cos φ off boresight (the ray's x component is cos φ).
+        let res = self.p.azimuth_resolution_deg.to_radians() / self.ray_dirs[ray].x.max(0.2);
+        let sigma_r = CRLB_BIN_FACTOR * dr / snr.sqrt();
+        let sigma_a2 =
+            self.p.azimuth_floor_deg.to_radians().powi(2) + (CRLB_BIN_FACTOR * res).powi(2) / snr;
+        let (n_r, n_a): (f64, f64) = (
+            self.rng.sample(StandardNormal),
+            self.rng.sample(StandardNormal),
+        );
+        let range = Self::on_bins(range_m + sigma_r * n_r, dr).max(dr);
+        let azimuth = azimuth_rad + sigma_a2.sqrt() * n_a;
+        (
+            range,
+            azimuth,
+            PointNoise {
+                range_var_m2: sigma_r * sigma_r + dr * dr / 12.0,
+                azimuth_var_rad2: sigma_a2,
+            },
+        )
+    }
+
+    /// One frame at the true state `truth`: the point cloud against the map, then the radar's
+    /// own localization.
+    ///
+    /// Ego-velocity: static points obey `v_r,i = −(v_x cos φ_i + v_y sin φ_i)` (sensor frame);
+    /// RANSAC over point pairs rejects clutter, least squares over the inliers gives `v` and
+    /// its covariance, rotated to the world with `imu_heading_rad`. Position: the prior
+    /// (previous fix propagated with the velocity) is refined by point-to-surface ICP over the
+    /// inliers with the heading fixed to the IMU's; the covariance is the inverse of the
+    /// match's information plus the prior's weak `prior_sigma_m`, so directions the map does
+    /// not constrain (a bare corridor's axis) come back with variance ≈ prior_sigma_m².
+    /// Nearest: the range of the nearest inlier point.
+    pub fn frame(&mut self, truth: &GroundTruth, imu_heading_rad: f64) -> RadarFrame {
+        let origin = truth.position_m;
+        let heading = truth.heading_rad;
+        let rot = Rotation2::new(heading);
+        let v_sensor = rot.inverse() * truth.velocity_mps;
+        for (w, d) in self.world_dirs.iter_mut().zip(&self.ray_dirs) {
+            *w = rot * d;
+        }
+        self.map.cast_fan(
+            origin,
+            heading,
+            &self.fan,
+            &self.world_dirs,
+            self.p.max_range_m,
+            &mut self.hits,
+        );
+        let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays / 2);
+        self.noise.clear();
+        let mut last: Option<(usize, f64)> = None; // (ray, linear SNR) of the last direct point
+        for j in 0..self.p.rays {
+            let hit = self.hits[j];
+            if hit.distance_m.is_infinite() {
+                continue;
+            }
+            let d = self.world_dirs[j];
+            let cos_inc = hit.normal.dot(&d).abs();
+            let snr = self.snr(hit.material, hit.distance_m, cos_inc);
+            if !self.detect(snr) {
+                continue;
+            }
+            let radial = -v_sensor.dot(&self.ray_dirs[j]);
+            let (range, azimuth, noise) = self.measure(hit.distance_m, j, snr);
+            let radial_mps = self.doppler(radial, snr);
+            let snr_db = 10.0 * snr.log10();
+            match (last, points.last_mut()) {
+                // Neighbouring ray in the same range bin: one resolution cell, one point.
+                (Some((lj, ls)), Some(prev))
+                    if lj + 1 == j
+                        && (prev.range_m - range).abs() < 0.5 * self.p.range_resolution_m =>
+                {
+                    let w = snr / (snr + ls);
+                    prev.azimuth_rad += w * (azimuth - prev.azimuth_rad);
+                    if snr > ls {
+                        prev.radial_mps = radial_mps;
+                        prev.snr_db = snr_db;
+                    }
+                    last = Some((j, snr.max(ls)));
+                }
+                _ => {
+                    points.push(RadarPoint {
+                        range_m: range,
+                        azimuth_rad: azimuth,
+                        radial_mps,
+                        snr_db,
+                        ghost: false,
+                    });
+                    self.noise.push(noise);
+                    last = Some((j, snr));
+                }
+            }
+            self.ghost(origin, d, hit, cos_inc, j, radial, &mut points);
+        }
+        self.clutter(&mut points);
+        self.localize(truth.t_us, imu_heading_rad, points)
+    }
+
+    /// A multipath ghost of the return `hit` along `d`: the specular bounce off the surface
+    /// reaches a second surface and comes back the same way, so the radar sees it along the
+    /// first ray at the total path length, beyond the surface; its Doppler is that of the
+    /// static mirror image, the same as the direct return's.
+    #[allow(clippy::too_many_arguments)]
+    fn ghost(
+        &mut self,
+        origin: Point2<f64>,
+        d: Vector2<f64>,
+        hit: FanHit,
+        cos_inc: f64,
+        ray: usize,
+        radial: f64,
+        points: &mut Vec<RadarPoint>,
+    ) {
+        // Specular coefficient from |Γ| at normal incidence to 1 at grazing.
+        let gamma = self.reflectivity[hit.material as usize].sqrt();
+        let specular = gamma + (1.0 - gamma) * (1.0 - cos_inc);
+        let u: f64 = self.rng.random();
+        if u >= self.p.multipath_probability * specular {
+            return;
+        }
+        let bounce = d - hit.normal * (2.0 * d.dot(&hit.normal));
+        let at = origin + d * hit.distance_m + hit.normal * 1e-6;
+        let Some(second) = self
+            .scene
+            .ray_cast(at, bounce, self.p.max_range_m - hit.distance_m)
+        else {
+            return;
+        };
+        let total = hit.distance_m + second.distance_m;
+        let snr = specular
+            * specular
+            * self.snr(second.material, total, second.normal.dot(&bounce).abs());
+        if !self.detect(snr) {
+            return;
+        }
+        // The radar cannot tell a ghost from a surface: same noise model as a direct return.
+        let (range, azimuth, noise) = self.measure(total, ray, snr);
+        let radial_mps = self.doppler(radial, snr);
+        points.push(RadarPoint {
+            range_m: range,
+            azimuth_rad: azimuth,
+            radial_mps,
+            snr_db: 10.0 * snr.log10(),
+            ghost: true,
+        });
+        self.noise.push(noise);
+    }
+
+    /// Sparse clutter: a Poisson number of false alarms, uniform in range, azimuth and
+    /// Doppler, just above the detection threshold.
+    fn clutter(&mut self, points: &mut Vec<RadarPoint>) {
+        let limit = (-self.p.clutter_per_frame).exp();
+        let mut product: f64 = self.rng.random();
+        let threshold_snr = self.ln_pfa / 0.5f64.ln() - 1.0; // P_d = 0.5
+        while product > limit {
+            let (a, r, v, e): (f64, f64, f64, f64) = (
+                self.rng.random(),
+                self.rng.random(),
+                self.rng.random(),
+                self.rng.sample(Exp1),
+            );
+            let dr = self.p.range_resolution_m;
+            points.push(RadarPoint {
+                range_m: Self::on_bins(dr + r * (self.p.max_range_m - dr), dr),
+                azimuth_rad: (2.0 * a - 1.0) * self.fan.half_fov_rad,
+                radial_mps: Self::on_bins(
+                    (2.0 * v - 1.0) * self.p.max_velocity_mps,
+                    self.p.velocity_resolution_mps,
+                ),
+                snr_db: 10.0 * threshold_snr.log10() + 3.0 * e,
+                ghost: true,
+            });
+            // A false alarm fills one resolution cell uniformly.
+            self.noise.push(PointNoise {
+                range_var_m2: dr * dr / 12.0,
+                azimuth_var_rad2: self.p.azimuth_resolution_deg.to_radians().powi(2) / 12.0,
+            });
+            let next: f64 = self.rng.random();
+            product *= next;
+        }
+    }
+
+    /// Ego-velocity by RANSAC + least squares: `(v, covariance, inlier mask)` in the sensor
+    /// frame, `None` with fewer than three consistent points.
+    fn ego_velocity(
+        &mut self,
+        points: &[RadarPoint],
+        dirs: &[Vector2<f64>],
+    ) -> Option<(Vector2<f64>, Matrix2<f64>, Vec<bool>)> {
+        let n = points.len();
+        if n < 3 {
+            return None;
+        }
+        let thr = self.p.ransac_threshold_mps;
+        let count = |v: Vector2<f64>| {
+            dirs.iter()
+                .zip(points)
+                .filter(|(u, p)| (p.radial_mps + u.dot(&v)).abs() <= thr)
+                .count()
+        };
+        let mut best = (0, Vector2::zeros());
+        for _ in 0..self.p.ransac_iterations {
+            let i = self.rng.random_range(0..n);
+            let j = (i + 1 + self.rng.random_range(0..n - 1)) % n;
+            let a = Matrix2::from_rows(&[dirs[i].transpose(), dirs[j].transpose()]);
+            if a.determinant().abs() < 0.1 {
+                continue; // the two directions are too close to separate v_x from v_y
+            }
+            let Some(inv) = a.try_inverse() else { continue };
+            let v = -(inv * Vector2::new(points[i].radial_mps, points[j].radial_mps));
+            let c = count(v);
+            if c > best.0 {
+                best = (c, v);
+                // Adaptive stop (Fischler & Bolles): a pair agreeing with ≥ 90 % of the points
+                // is an all-inlier pair; the least-squares refit below polishes it.
+                if 10 * c >= 9 * n {
+                    break;
+                }
+            }
+        }
+        let inliers: Vec<bool> = dirs
+            .iter()
+            .zip(points)
+            .map(|(u, p)| (p.radial_mps + u.dot(&best.1)).abs() <= thr)
+            .collect();
+        let (mut ata, mut atb, mut m) = (Matrix2::zeros(), Vector2::zeros(), 0usize);
+        for ((u, p), _) in dirs.iter().zip(points).zip(&inliers).filter(|(_, k)| **k) {
+            ata += u * u.transpose();
+            atb -= u * p.radial_mps;
+            m += 1;
+        }
+        if m < 3 {
+            return None;
+        }
+        let inv = ata.try_inverse()?;
+        let v = inv * atb;
+        let rss: f64 = dirs
+            .iter()
+            .zip(points)
+            .zip(&inliers)
+            .filter(|(_, k)| **k)
+            .map(|((u, p), _)| (p.radial_mps + u.dot(&v)).powi(2))
+            .sum();
+        // Residual variance, at least the Doppler-bin quantization variance Δv²/12.
+        let s2 = (rss / (m - 2).max(1) as f64).max(self.p.velocity_resolution_mps.powi(2) / 12.0);
+        Some((v, inv * s2, inliers))
+    }
+
+    /// Ego-velocity, map match and nearest distance for the cloud `points`.
+    fn localize(&mut self, t_us: u64, heading: f64, points: Vec<RadarPoint>) -> RadarFrame {
+        let rot = Rotation2::new(heading);
+        // Unit direction of every point in the sensor frame.
+        let dirs: Vec<Vector2<f64>> = points
+            .iter()
+            .map(|p| Vector2::new(p.azimuth_rad.cos(), p.azimuth_rad.sin()))
+            .collect();
+        let ego = self.ego_velocity(&points, &dirs);
+        let (velocity, velocity_cov, inliers) = match ego {
+            Some((v, c, mask)) => {
+                let r = rot.matrix();
+                (Some(rot * v), r * c * r.transpose(), mask)
+            }
+            None => (
+                None,
+                Matrix2::identity() * self.p.unknown_velocity_var_m2ps2,
+                vec![true; points.len()],
+            ),
+        };
+        let nearest_m = points
+            .iter()
+            .zip(&inliers)
+            .filter(|(_, k)| **k)
+            .map(|(p, _)| p.range_m)
+            .reduce(f64::min);
+
+        let (t0, p0, v0) = self.prior;
+        let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
+        let prior = p0 + velocity.unwrap_or(v0) * dt;
+        let usable = self.visible(prior, heading, &rot, &points, inliers);
+        let matched = self.match_map(prior, &rot, &points, &dirs, &usable);
+        let v_world = velocity.unwrap_or(v0);
+        let position = matched.map_or(prior, |(x, _)| x);
+        self.prior = (t_us, position, v_world);
+        let fix = matched.map(|(x, cov)| RadarFix {
+            t_us: t_us + self.p.latency_us,
+            t_meas_us: t_us,
+            position_m: x,
+            velocity_mps: v_world,
+            position_var_m2: Vector2::new(cov[(0, 0)], cov[(1, 1)]),
+            velocity_var_m2ps2: Vector2::new(velocity_cov[(0, 0)], velocity_cov[(1, 1)]),
+            nearest_m,
+        });
+        RadarFrame {
+            points,
+            fix,
+            nearest_m,
+            position_cov_m2: matched.map(|(_, c)| c),
+            velocity_mps: velocity,
+        }
+    }
+
+    /// Marks which of the `inliers` the map can explain: a point farther than the first map
+    /// surface along its ray (seen from the prior pose, ±1 ray for the azimuth noise) by more
+    /// than the gate is a multipath ghost and is left out of the match.
+    fn visible(
+        &mut self,
+        prior: Vector2<f64>,
+        heading: f64,
+        rot: &Rotation2<f64>,
+        points: &[RadarPoint],
+        mut inliers: Vec<bool>,
+    ) -> Vec<bool> {
+        for (w, d) in self.prior_dirs.iter_mut().zip(&self.ray_dirs) {
+            *w = rot * d;
+        }
+        self.map.cast_fan(
+            Point2::from(prior),
+            heading,
+            &self.fan,
+            &self.prior_dirs,
+            self.p.max_range_m,
+            &mut self.prior_hits,
+        );
+        let last = self.p.rays - 1;
+        for (p, keep) in points.iter().zip(inliers.iter_mut()) {
+            let j = ((p.azimuth_rad + self.fan.half_fov_rad) / self.fan.step_rad)
+                .round()
+                .clamp(0.0, last as f64) as usize;
+            let expected = self.prior_hits[j.saturating_sub(1)..=(j + 1).min(last)]
+                .iter()
+                .map(|h| h.distance_m)
+                .fold(f64::NEG_INFINITY, f64::max);
+            if p.range_m > expected + self.p.icp_gate_m {
+                *keep = false;
+            }
+        }
+        inliers
+    }
+
+    /// Point-to-surface ICP of the translation with the heading fixed, from `prior`; returns
+    /// the position and its covariance, `None` with too few matched points.
+    fn match_map(
+        &self,
+        prior: Vector2<f64>,
+        rot: &Rotation2<f64>,
+        points: &[RadarPoint],
+        dirs: &[Vector2<f64>],
+        use_point: &[bool],
+    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        // World-frame offsets of the points from the sensor, and their radial unit vectors.
+        let offsets: Vec<(Vector2<f64>, Vector2<f64>)> = points
+            .iter()
+            .zip(dirs)
+            .map(|(p, d)| (rot * d * p.range_m, rot * d))
+            .collect();
+        let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
+        let map_var = self.p.map_sigma_m.powi(2);
+        let mut x = prior;
+        let mut result = None;
+        for k in 0..self.p.icp_iterations {
+            let gate = if k == 0 {
+                self.p.icp_gate_m
+            } else {
+                0.5 * self.p.icp_gate_m
+            };
+            let (mut info, mut grad, mut chi2, mut m) =
+                (Matrix2::zeros(), Vector2::zeros(), 0.0, 0usize);
+            for (((p, noise), &(offset, radial)), _) in points
+                .iter()
+                .zip(&self.noise)
+                .zip(&offsets)
+                .zip(use_point)
+                .filter(|(_, u)| **u)
+            {
+                let world = Point2::from(x + offset);
+                let Some(hit) = self.map.nearest(world, gate) else {
+                    continue;
+                };
+                let n = hit.normal;
+                let e = n.dot(&(world - hit.point));
+                let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
+                let var = n.dot(&radial).powi(2) * noise.range_var_m2
+                    + cross_n * cross_n * p.range_m * p.range_m * noise.azimuth_var_rad2
+                    + map_var;
+                info += n * n.transpose() / var;
+                grad += n * (e / var);
+                chi2 += e * e / var;
+                m += 1;
+            }
+            let h = info + prior_info;
+            let cov = h.try_inverse()?;
+            let step = -(cov * (grad + prior_info * (x - prior)));
+            x += step;
+            result = (m >= self.p.min_match_points).then(|| {
+                // Inflate by the normalized residual when the model is optimistic.
+                (
+                    x,
+                    cov * (chi2 / (m.saturating_sub(2).max(1)) as f64).max(1.0),
+                )
+            });
+            if step.norm_squared() < 1e-8 && k >= 1 {
+                break;
+            }
+        }
+        result
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,331 @@
+use super::*;
+use crate::geometry::{Circle, Polygon, Segment};
+
+fn wall(a: (f64, f64), b: (f64, f64), material: Material) -> Segment {
+    Segment {
+        a: Point2::new(a.0, a.1),
+        b: Point2::new(b.0, b.1),
+        material,
+    }
+}
+
+fn room(w: f64, h: f64) -> Scene {
+    let c = Material::Concrete;
+    Scene {
+        segments: vec![
+            wall((0.0, 0.0), (w, 0.0), c),
+            wall((w, 0.0), (w, h), c),
+            wall((w, h), (0.0, h), c),
+            wall((0.0, h), (0.0, 0.0), c),
+        ],
+        ..Scene::default()
+    }
+}
+
+fn block(cx: f64, cy: f64, w: f64, h: f64, material: Material) -> Polygon {
+    let (x0, x1, y0, y1) = (cx - w / 2.0, cx + w / 2.0, cy - h / 2.0, cy + h / 2.0);
+    Polygon {
+        points: vec![
+            Point2::new(x0, y0),
+            Point2::new(x1, y0),
+            Point2::new(x1, y1),
+            Point2::new(x0, y1),
+        ],
+        material,
+    }
+}
+
+fn circle(x: f64, y: f64, r: f64, material: Material) -> Circle {
+    Circle {
+        center: Point2::new(x, y),
+        radius_m: r,
+        material,
+    }
+}
+
+/// E2-like: a 12 m × 8 m room with desks, cabinets and plants.
+fn cluttered() -> Scene {
+    let mut s = room(12.0, 8.0);
+    s.polygons = vec![
+        block(4.0, 1.5, 1.6, 0.8, Material::Wood),
+        block(8.0, 1.5, 1.6, 0.8, Material::Wood),
+        block(4.0, 6.5, 1.6, 0.8, Material::Wood),
+        block(8.0, 6.5, 1.6, 0.8, Material::Metal),
+        block(11.0, 4.0, 0.6, 1.2, Material::Metal),
+    ];
+    s.circles = vec![
+        circle(6.0, 2.8, 0.25, Material::Plant),
+        circle(6.0, 5.2, 0.25, Material::Plant),
+        circle(9.5, 3.0, 0.3, Material::Concrete),
+        circle(9.5, 5.0, 0.3, Material::Concrete),
+    ];
+    s
+}
+
+fn moving(x: f64, y: f64, heading: f64, speed: f64, t_us: u64) -> GroundTruth {
+    GroundTruth {
+        t_us,
+        position_m: Point2::new(x, y),
+        heading_rad: heading,
+        velocity_mps: Vector2::new(heading.cos(), heading.sin()) * speed,
+        accel_body_mps2: Vector2::zeros(),
+        yaw_rate_radps: 0.0,
+    }
+}
+
+/// Distance from `p` to the nearest surface of `scene` (brute force, independent of the fan).
+fn surface_distance(scene: &Scene, p: Point2<f64>) -> f64 {
+    let seg = |a: Point2<f64>, b: Point2<f64>| {
+        let ab = b - a;
+        let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        (p - (a + ab * t)).norm()
+    };
+    let walls = scene.segments.iter().map(|s| seg(s.a, s.b));
+    let edges = scene.polygons.iter().flat_map(|poly| {
+        (0..poly.points.len())
+            .map(move |i| seg(poly.points[i], poly.points[(i + 1) % poly.points.len()]))
+    });
+    let discs = scene
+        .circles
+        .iter()
+        .map(|c| ((p - c.center).norm() - c.radius_m).abs());
+    walls
+        .chain(edges)
+        .chain(discs)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Four-σ position tolerance of a point: half a range bin plus the documented azimuth noise
+/// (floor and Cramér–Rao term at the point's SNR, resolution widened by 1/cos 60° at worst).
+fn tolerance(p: &Awr1843Params, point: &RadarPoint) -> f64 {
+    let snr = 10f64.powf(point.snr_db / 10.0);
+    let res = 2.0 * p.azimuth_resolution_deg.to_radians();
+    let sigma_az = (p.azimuth_floor_deg.to_radians().powi(2) + (0.551 * res).powi(2) / snr).sqrt();
+    p.range_resolution_m + 4.0 * point.range_m * sigma_az
+}
+
+#[test]
+fn points_lie_on_surfaces_or_are_flagged() {
+    let scene = cluttered();
+    let p = Awr1843Params::default();
+    let mut radar = Awr1843::new(p, scene.clone(), Point2::new(1.5, 4.0), 1).unwrap();
+    let (mut real, mut ghosts) = (0, 0);
+    for k in 0..300u64 {
+        let truth = moving(
+            1.5 + 0.03 * k as f64,
+            4.0 + 0.5 * (k as f64 * 0.05).sin(),
+            0.2 * (k as f64 * 0.03).sin(),
+            1.0,
+            k * 7_692,
+        );
+        for point in radar.frame(&truth, truth.heading_rad).points {
+            if point.ghost {
+                ghosts += 1;
+                continue;
+            }
+            real += 1;
+            let w = point.world_position(truth.position_m, truth.heading_rad);
+            let d = surface_distance(&scene, w);
+            assert!(
+                d <= tolerance(&p, &point),
+                "frame {k}: {point:?} at {w} is {d} m from any surface"
+            );
+        }
+    }
+    assert!(real > 300 * 20, "{real} real points");
+    assert!(ghosts > 0, "no ghosts or clutter at all");
+}
+
+#[test]
+fn nothing_behind_an_obstacle_is_seen() {
+    // A metal wall across the whole field of view at x = 3, a column and a wall behind it.
+    let scene = Scene {
+        segments: vec![
+            wall((3.0, -20.0), (3.0, 20.0), Material::Metal),
+            wall((8.0, -20.0), (8.0, 20.0), Material::Concrete),
+        ],
+        circles: vec![circle(5.0, 0.0, 0.5, Material::Metal)],
+        ..Scene::default()
+    };
+    let p = Awr1843Params::default();
+    let mut radar = Awr1843::new(p, scene, Point2::origin(), 2).unwrap();
+    let (mut beyond_ghosts, mut real) = (0, 0);
+    for k in 0..100u64 {
+        let truth = moving(0.0, 0.02 * k as f64, 0.0, 0.5, k * 10_000);
+        for point in radar.frame(&truth, 0.0).points {
+            let w = point.world_position(truth.position_m, 0.0);
+            if point.ghost {
+                beyond_ghosts += usize::from(w.x > 3.5);
+            } else {
+                real += 1;
+                assert!(
+                    (w.x - 3.0).abs() <= tolerance(&p, &point),
+                    "{point:?} at {w} is not on the front wall"
+                );
+            }
+        }
+    }
+    assert!(real > 100 * 20);
+    // The mirror-like metal wall does make ghosts beyond it — flagged.
+    assert!(beyond_ghosts > 0);
+}
+
+/// RMS world-frame ego-velocity error over random poses of the cluttered room at `speed`.
+fn velocity_rmse(speed: f64) -> f64 {
+    let mut radar = Awr1843::new(
+        Awr1843Params::default(),
+        cluttered(),
+        Point2::new(6.0, 4.0),
+        3,
+    )
+    .unwrap();
+    let mut rng = crate::rng::stream(99, "poses");
+    let mut sum = 0.0;
+    let n = 400;
+    for k in 0..n {
+        let (x, y, h): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+        let truth = moving(
+            2.0 + 8.0 * x,
+            2.5 + 3.0 * y,
+            core::f64::consts::TAU * h,
+            speed,
+            k * 7_692,
+        );
+        let frame = radar.frame(&truth, truth.heading_rad);
+        let v = frame.velocity_mps.unwrap();
+        sum += (v - truth.velocity_mps).norm_squared();
+    }
+    (sum / n as f64).sqrt()
+}
+
+#[test]
+fn doppler_ego_velocity_error_falls_with_speed() {
+    let slow = velocity_rmse(0.33);
+    let fast = velocity_rmse(1.11);
+    eprintln!("ego-velocity RMSE: {slow} m/s at 0.33 m/s, {fast} m/s at 1.11 m/s");
+    // The Doppler noise is set by the bins and the SNR, not by the speed, so the absolute
+    // error stays put and the relative error falls as 1/v: (0.33/1.11) ≈ 0.30 of the slow
+    // one ("radar accuracy increases with speed", paper §IV-B, read as relative accuracy).
+    let ratio = (fast / 1.11) / (slow / 0.33);
+    assert!(ratio < 0.5, "relative error ratio {ratio}");
+    // Both well inside one Doppler bin.
+    assert!(slow < 0.05 && fast < 0.05, "{slow} {fast}");
+}
+
+/// RMS position error of the radar's fixes along a straight drive through `scene`.
+fn drive_rmse(
+    scene: Scene,
+    from: (f64, f64),
+    heading: f64,
+    frames: u64,
+    seed: u64,
+) -> (f64, Option<Matrix2<f64>>) {
+    let mut radar = Awr1843::new(
+        Awr1843Params::default(),
+        scene,
+        Point2::new(from.0, from.1),
+        seed,
+    )
+    .unwrap();
+    let (mut sum, mut n, mut last_cov) = (0.0, 0, None);
+    for k in 0..frames {
+        let s = 1.11 * k as f64 / 130.0;
+        let truth = moving(
+            from.0 + s * heading.cos(),
+            from.1 + s * heading.sin(),
+            heading,
+            1.11,
+            k * 1_000_000 / 130,
+        );
+        let frame = radar.frame(&truth, heading);
+        if let Some(fix) = frame.fix {
+            sum += (fix.position_m - truth.position_m.coords).norm_squared();
+            n += 1;
+        }
+        last_cov = frame.position_cov_m2;
+    }
+    assert!(n as f64 > 0.9 * frames as f64, "only {n} fixes");
+    ((sum / n as f64).sqrt(), last_cov)
+}
+
+#[test]
+fn map_match_is_better_in_clutter_than_in_an_empty_room() {
+    // Three seeds each, so one lucky seed cannot decide it.
+    let mean = |scene: fn() -> Scene| {
+        (1..=3)
+            .map(|seed| drive_rmse(scene(), (1.5, 4.0), 0.0, 520, seed).0)
+            .sum::<f64>()
+            / 3.0
+    };
+    let empty = mean(|| room(12.0, 8.0));
+    let clutter = mean(cluttered);
+    eprintln!("map-match RMSE: empty {empty} m, cluttered {clutter} m");
+    assert!(clutter < empty, "cluttered {clutter} vs empty {empty}");
+    assert!(clutter < 0.1);
+}
+
+#[test]
+fn corridor_axis_is_degenerate() {
+    let c = Material::Concrete;
+    let corridor = Scene {
+        segments: vec![
+            wall((-100.0, 0.0), (100.0, 0.0), c),
+            wall((-100.0, 2.4), (100.0, 2.4), c),
+        ],
+        ..Scene::default()
+    };
+    let (cross_rmse, cov) = drive_rmse(corridor, (0.0, 1.2), 0.0, 260, 4);
+    let cov = cov.unwrap();
+    eprintln!("corridor covariance {cov}");
+    assert!(cov[(0, 0)] > 100.0 * cov[(1, 1)], "{cov}");
+    // Across the corridor the fix stays good (the along-axis error is dead reckoning).
+    assert!(cross_rmse < 0.5);
+}
+
+#[test]
+fn same_seed_same_frames() {
+    let run = |seed| {
+        let mut radar = Awr1843::new(
+            Awr1843Params::default(),
+            cluttered(),
+            Point2::new(2.0, 4.0),
+            seed,
+        )
+        .unwrap();
+        (0..20u64)
+            .map(|k| {
+                radar.frame(
+                    &moving(2.0 + 0.01 * k as f64, 4.0, 0.1, 1.0, k * 10_000),
+                    0.1,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(5), run(5));
+    assert_ne!(run(5), run(6));
+}
+
+#[test]
+fn world_position_rotates_and_translates() {
+    let p = RadarPoint {
+        range_m: 2.0,
+        azimuth_rad: core::f64::consts::FRAC_PI_2,
+        radial_mps: 0.0,
+        snr_db: 20.0,
+        ghost: false,
+    };
+    let w = p.world_position(Point2::new(1.0, 1.0), core::f64::consts::FRAC_PI_2);
+    assert!((w - Point2::new(-1.0, 1.0)).norm() < 1e-12);
+}
+
+#[test]
+fn invalid_rays_is_an_error() {
+    let p = Awr1843Params {
+        rays: 1,
+        ..Awr1843Params::default()
+    };
+    assert!(matches!(
+        Awr1843::new(p, Scene::default(), Point2::origin(), 1),
+        Err(SensorError::InvalidParameter { field: "rays", .. })
+    ));
+}

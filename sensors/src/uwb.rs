@@ -1,0 +1,623 @@
+//! DWM1001 UWB tag (DW1000 radio) ranging by single-sided two-way ranging (SS-TWR) to fixed
+//! anchors, and the tag's location engine (position by Gauss–Newton least squares, velocity
+//! from successive fixes, covariance from the geometry: GDOP·σ).
+//!
+//! Per anchor range: true distance + Gaussian LOS noise + received-level bias (Decawave
+//! APS011) + SS-TWR clock-offset error (APS011 §3, APS014) + for every obstacle crossed an
+//! exponential NLOS bias, extra spread and dropout chance (the material table,
+//! [`crate::geometry::MaterialProps`]); quantized to the DW1000 timestamp resolution.
+
+use feel_fusion::UwbFix;
+use nalgebra::{Matrix2, Point2, Vector2};
+use rand::RngExt;
+use rand_distr::{Exp1, StandardNormal};
+
+use crate::error::{SensorError, non_negative, positive, probability, require};
+use crate::geometry::Geometry;
+use crate::rng::{SensorRng, stream};
+use crate::truth::GroundTruth;
+
+const SENSOR: &str = "dwm1001";
+
+/// Speed of light, m/s.
+pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
+
+/// Range bias vs received level (APS011 "Sources of error in DW1000 based two-way ranging",
+/// range-bias-vs-RSL curve, channel 5, 64 MHz PRF): `(dBm, m)`, interpolated linearly and held
+/// constant beyond the ends. End points from DESIGN.md (+11 cm at −93 dBm, −20 cm at −61 dBm);
+/// the points between follow the curve's shape and are approximate readings.
+const LEVEL_BIAS_TABLE: [(f64, f64); 9] = [
+    (-93.0, 0.11),
+    (-89.0, 0.08),
+    (-85.0, 0.05),
+    (-81.0, 0.01),
+    (-77.0, -0.04),
+    (-73.0, -0.09),
+    (-69.0, -0.14),
+    (-65.0, -0.18),
+    (-61.0, -0.20),
+];
+
+/// The APS011 range bias at received level `level_dbm`, m.
+pub fn level_bias_m(level_dbm: f64) -> f64 {
+    let (first, last) = (
+        LEVEL_BIAS_TABLE[0],
+        LEVEL_BIAS_TABLE[LEVEL_BIAS_TABLE.len() - 1],
+    );
+    if level_dbm <= first.0 {
+        return first.1;
+    }
+    if level_dbm >= last.0 {
+        return last.1;
+    }
+    LEVEL_BIAS_TABLE
+        .windows(2)
+        .find(|w| level_dbm <= w[1].0)
+        .map_or(last.1, |w| {
+            w[0].1 + (w[1].1 - w[0].1) * (level_dbm - w[0].0) / (w[1].0 - w[0].0)
+        })
+}
+
+/// DWM1001 parameters. `Default`: DW1000 datasheet rev 2.09 and user manual rev 2.11,
+/// Decawave APS011/APS014/APS006, DESIGN.md "Sensor facts".
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dwm1001Params {
+    /// LOS range noise σ, m. 0.05 m: DESIGN.md's "≈±10 cm" LOS ranging read as a 2σ band
+    /// (DW1000 datasheet §1: "±10 cm" accuracy).
+    pub sigma_los_m: f64,
+    /// Range quantum, m: c × one DW1000 timestamp tick 1/(128·499.2 MHz) = 15.65 ps ⇒ 4.69 mm
+    /// (user manual §3.4).
+    pub quantum_m: f64,
+    /// Apply the received-level range bias of APS011.
+    pub level_bias: bool,
+    /// Transmit EIRP, dBm: the regulatory −41.3 dBm/MHz over the 499.2 MHz channel.
+    pub tx_eirp_dbm: f64,
+    /// Carrier frequency, Hz (channel 5: 6489.6 MHz, the DWM1001 default).
+    pub carrier_hz: f64,
+    /// SS-TWR reply time of the anchor, µs.
+    pub reply_time_us: f64,
+    /// Bound of the residual tag–anchor clock offset after carrier-integrator correction,
+    /// ppm (APS014: the correction leaves ≈0.1 ppm); drawn uniformly per anchor and seed.
+    /// SS-TWR then errs by ½·c·T_reply·e.
+    pub clock_offset_ppm: f64,
+    /// Probability that an LOS range is lost.
+    pub los_dropout_probability: f64,
+    /// Mean first-path-to-total power gap in LOS, dB.
+    pub los_first_path_gap_db: f64,
+    /// Spread of the power gap, dB.
+    pub first_path_gap_sigma_db: f64,
+    /// Gap above which the tag treats a range as NLOS, dB (DW1000 user manual §4.7.1,
+    /// APS006 part 3: > 10 dB suggests NLOS).
+    pub nlos_gap_threshold_db: f64,
+    /// Fix latency from ranging to the MCU, µs: the PANS `dwm_loc_get` TLV response with four
+    /// anchors (109 bytes) over the 115 200 Bd UART takes 109·10/115 200 s = 9.46 ms.
+    pub latency_us: u64,
+    /// Longest gap between fixes that still gives a velocity by differencing, s.
+    pub max_velocity_gap_s: f64,
+    /// Velocity variance reported when no velocity can be differenced, (m/s)².
+    pub unknown_velocity_var_m2ps2: f64,
+}
+
+impl Default for Dwm1001Params {
+    fn default() -> Self {
+        Self {
+            sigma_los_m: 0.05,
+            quantum_m: SPEED_OF_LIGHT_MPS / (128.0 * 499.2e6),
+            level_bias: true,
+            tx_eirp_dbm: -41.3 + 10.0 * 499.2_f64.log10(),
+            carrier_hz: 6489.6e6,
+            reply_time_us: 300.0,
+            clock_offset_ppm: 0.1,
+            los_dropout_probability: 0.01,
+            los_first_path_gap_db: 3.0,
+            first_path_gap_sigma_db: 1.5,
+            nlos_gap_threshold_db: 10.0,
+            latency_us: 9_460,
+            max_velocity_gap_s: 1.0,
+            unknown_velocity_var_m2ps2: 100.0,
+        }
+    }
+}
+
+impl Dwm1001Params {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SensorError> {
+        for (field, value) in [
+            ("sigma_los_m", self.sigma_los_m),
+            ("carrier_hz", self.carrier_hz),
+            ("max_velocity_gap_s", self.max_velocity_gap_s),
+            (
+                "unknown_velocity_var_m2ps2",
+                self.unknown_velocity_var_m2ps2,
+            ),
+        ] {
+            positive(SENSOR, field, value)?;
+        }
+        for (field, value) in [
+            ("quantum_m", self.quantum_m),
+            ("reply_time_us", self.reply_time_us),
+            ("clock_offset_ppm", self.clock_offset_ppm),
+            ("first_path_gap_sigma_db", self.first_path_gap_sigma_db),
+            ("los_first_path_gap_db", self.los_first_path_gap_db),
+            ("nlos_gap_threshold_db", self.nlos_gap_threshold_db),
+        ] {
+            non_negative(SENSOR, field, value)?;
+        }
+        require(
+            self.tx_eirp_dbm.is_finite(),
+            SENSOR,
+            "tx_eirp_dbm",
+            self.tx_eirp_dbm,
+            "a finite number",
+        )?;
+        probability(
+            SENSOR,
+            "los_dropout_probability",
+            self.los_dropout_probability,
+        )
+    }
+}
+
+/// One anchor's range in a ranging cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnchorRange {
+    /// Anchor index (into the anchors given to [`Dwm1001::new`]).
+    pub anchor: usize,
+    /// Measured range, m.
+    pub range_m: f64,
+    /// Ground truth: the anchor–tag segment crosses an obstacle (for display and tests).
+    pub nlos: bool,
+    /// First-path to total received power gap, dB, as the tag reports it (> the threshold
+    /// suggests NLOS, see [`AnchorRange::nlos_suspected`]).
+    pub first_path_gap_db: f64,
+    /// Received level, dBm.
+    pub rx_level_dbm: f64,
+    /// Ground truth: the true anchor–tag distance, m.
+    pub true_range_m: f64,
+    /// Whether the tag's power-gap test flags this range as NLOS.
+    pub nlos_suspected: bool,
+}
+
+/// The result of one ranging cycle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UwbMeasurement {
+    /// Ranges that arrived (dropped and disabled anchors are absent).
+    pub ranges: Vec<AnchorRange>,
+    /// The location engine's fix (`None` with fewer than three ranges or a degenerate
+    /// geometry).
+    pub fix: Option<UwbFix<f64>>,
+}
+
+/// A simulated DWM1001 tag ranging to fixed anchors.
+#[derive(Clone, Debug)]
+pub struct Dwm1001 {
+    p: Dwm1001Params,
+    rng: SensorRng,
+    anchors: Vec<Point2<f64>>,
+    enabled: Vec<bool>,
+    extra_bias_m: Vec<f64>,
+    /// SS-TWR clock-offset range error per anchor, m.
+    clock_bias_m: Vec<f64>,
+    /// Previous fix: time, µs, position, covariance.
+    last: Option<(u64, Vector2<f64>, Matrix2<f64>)>,
+}
+
+impl Dwm1001 {
+    /// A tag ranging to `anchors` (world frame, m); noise from the stream `"uwb"` of `seed`.
+    pub fn new(p: Dwm1001Params, anchors: &[Point2<f64>], seed: u64) -> Result<Self, SensorError> {
+        p.validate()?;
+        require(
+            anchors.len() >= 3,
+            SENSOR,
+            "anchors",
+            anchors.len() as f64,
+            "at least 3 anchors",
+        )?;
+        for a in anchors {
+            require(
+                a.x.is_finite() && a.y.is_finite(),
+                SENSOR,
+                "anchors",
+                a.x + a.y,
+                "finite coordinates",
+            )?;
+        }
+        let mut rng = stream(seed, "uwb");
+        let clock_bias_m = anchors
+            .iter()
+            .map(|_| {
+                let e = p.clock_offset_ppm * 1e-6 * (2.0 * rng.random::<f64>() - 1.0);
+                0.5 * SPEED_OF_LIGHT_MPS * p.reply_time_us * 1e-6 * e
+            })
+            .collect();
+        Ok(Self {
+            p,
+            rng,
+            anchors: anchors.to_vec(),
+            enabled: vec![true; anchors.len()],
+            extra_bias_m: vec![0.0; anchors.len()],
+            clock_bias_m,
+            last: None,
+        })
+    }
+
+    /// The anchors, world frame, m.
+    pub fn anchors(&self) -> &[Point2<f64>] {
+        &self.anchors
+    }
+
+    /// Switches an anchor off or on (fault `AnchorOutage`); unknown indices are ignored.
+    pub fn set_anchor_enabled(&mut self, anchor: usize, enabled: bool) {
+        if let Some(e) = self.enabled.get_mut(anchor) {
+            *e = enabled;
+        }
+    }
+
+    /// Adds a constant bias to one anchor's ranges (fault `NlosBurst`), m; 0 clears it.
+    pub fn set_extra_bias_m(&mut self, anchor: usize, bias_m: f64) {
+        if let Some(b) = self.extra_bias_m.get_mut(anchor) {
+            *b = bias_m;
+        }
+    }
+
+    /// Received level at distance `d_m` after `attenuation_db` of obstacles, dBm (free-space
+    /// Friis loss, 0 dBi antennas).
+    fn rx_level_dbm(&self, d_m: f64, attenuation_db: f64) -> f64 {
+        let fspl = 20.0
+            * (4.0 * core::f64::consts::PI * d_m.max(0.1) * self.p.carrier_hz / SPEED_OF_LIGHT_MPS)
+                .log10();
+        self.p.tx_eirp_dbm - fspl - attenuation_db
+    }
+
+    /// One ranging cycle at the true state `truth` through `geometry`: the ranges and the
+    /// location engine's fix (`t_meas_us = truth.t_us`, `t_us = t_meas_us + latency_us`).
+    pub fn measure<G: Geometry>(&mut self, truth: &GroundTruth, geometry: &G) -> UwbMeasurement {
+        let tag = truth.position_m;
+        let mut ranges = Vec::with_capacity(self.anchors.len());
+        for (i, &anchor) in self.anchors.iter().enumerate() {
+            // Every anchor draws the same numbers whether or not it is enabled, so an outage
+            // does not shift the other anchors' noise.
+            let (n_range, n_gap, u_drop): (f64, f64, f64) = (
+                self.rng.sample(StandardNormal),
+                self.rng.sample(StandardNormal),
+                self.rng.random(),
+            );
+            let d = (anchor - tag).norm();
+            let (mut bias, mut var, mut keep, mut atten, mut crossed) = (
+                0.0,
+                self.p.sigma_los_m.powi(2),
+                1.0 - self.p.los_dropout_probability,
+                0.0,
+                false,
+            );
+            let rng = &mut self.rng;
+            geometry.crossings(anchor, tag, &mut |material, thickness_m| {
+                let props = material.props();
+                // Per-crossing numbers refer to the nominal thickness; a shorter chord (a
+                // grazed corner) scales them down, furniture thicker than nominal is hollow.
+                let scale = (thickness_m / props.nominal_thickness_m).min(1.0);
+                let e: f64 = rng.sample(Exp1);
+                bias += props.uwb_nlos_bias_mean_m * scale * e;
+                var += (props.uwb_nlos_sigma_m * scale).powi(2);
+                keep *= 1.0 - props.uwb_dropout_probability * scale;
+                atten += props.uwb_attenuation_db * scale;
+                crossed = true;
+            });
+            if !self.enabled[i] || u_drop >= keep {
+                continue;
+            }
+            let level = self.rx_level_dbm(d, atten);
+            if self.p.level_bias {
+                bias += level_bias_m(level);
+            }
+            let raw = d + bias + self.clock_bias_m[i] + self.extra_bias_m[i] + var.sqrt() * n_range;
+            let range_m = if self.p.quantum_m > 0.0 {
+                crate::round(raw / self.p.quantum_m) * self.p.quantum_m
+            } else {
+                raw
+            };
+            let first_path_gap_db =
+                self.p.los_first_path_gap_db + atten + self.p.first_path_gap_sigma_db * n_gap;
+            ranges.push(AnchorRange {
+                anchor: i,
+                range_m: range_m.max(0.0),
+                nlos: crossed,
+                first_path_gap_db,
+                rx_level_dbm: level,
+                true_range_m: d,
+                nlos_suspected: first_path_gap_db > self.p.nlos_gap_threshold_db,
+            });
+        }
+        let fix = self.locate(truth.t_us, &ranges);
+        UwbMeasurement { ranges, fix }
+    }
+
+    /// The location engine: Gauss–Newton least squares over the ranges from the previous fix
+    /// (or the anchors' centroid), covariance σ²(JᵀJ)⁻¹, velocity by differencing.
+    fn locate(&mut self, t_us: u64, ranges: &[AnchorRange]) -> Option<UwbFix<f64>> {
+        if ranges.len() < 3 {
+            return None;
+        }
+        let centroid =
+            self.anchors.iter().map(|a| a.coords).sum::<Vector2<f64>>() / self.anchors.len() as f64;
+        let mut x = self.last.map_or(centroid, |(_, p, _)| p);
+        let mut jtj = Matrix2::zeros();
+        for _ in 0..10 {
+            jtj = Matrix2::zeros();
+            let mut jtr = Vector2::zeros();
+            for r in ranges {
+                let diff = x - self.anchors[r.anchor].coords;
+                let dist = diff.norm().max(1e-9);
+                let u = diff / dist;
+                jtj += u * u.transpose();
+                jtr += u * (dist - r.range_m);
+            }
+            let step = jtj.try_inverse()? * jtr;
+            x -= step;
+            if step.norm_squared() < 1e-12 {
+                break;
+            }
+        }
+        if !(x.x.is_finite() && x.y.is_finite()) {
+            return None;
+        }
+        let sigma2 = self.p.sigma_los_m.powi(2) + self.p.quantum_m.powi(2) / 12.0;
+        let cov = jtj.try_inverse()? * sigma2;
+        let (velocity_mps, velocity_var) = match self.last {
+            Some((t0, p0, c0))
+                if t_us > t0 && (t_us - t0) as f64 * 1e-6 <= self.p.max_velocity_gap_s =>
+            {
+                let dt = (t_us - t0) as f64 * 1e-6;
+                let vc = (cov + c0) / (dt * dt);
+                ((x - p0) / dt, Vector2::new(vc[(0, 0)], vc[(1, 1)]))
+            }
+            _ => (
+                Vector2::zeros(),
+                Vector2::repeat(self.p.unknown_velocity_var_m2ps2),
+            ),
+        };
+        self.last = Some((t_us, x, cov));
+        Some(UwbFix {
+            t_us: t_us + self.p.latency_us,
+            t_meas_us: t_us,
+            position_m: x,
+            velocity_mps,
+            position_var_m2: Vector2::new(cov[(0, 0)], cov[(1, 1)]),
+            velocity_var_m2ps2: velocity_var,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Material, Polygon, Scene, Segment};
+
+    fn square() -> Vec<Point2<f64>> {
+        vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(10.0, 0.0),
+            Point2::new(10.0, 10.0),
+            Point2::new(0.0, 10.0),
+        ]
+    }
+
+    fn truth(x: f64, y: f64, t_us: u64) -> GroundTruth {
+        GroundTruth {
+            t_us,
+            position_m: Point2::new(x, y),
+            heading_rad: 0.0,
+            velocity_mps: Vector2::zeros(),
+            accel_body_mps2: Vector2::zeros(),
+            yaw_rate_radps: 0.0,
+        }
+    }
+
+    /// Unbiased ranging: only the Gaussian LOS noise and the timestamp quantization.
+    fn clean() -> Dwm1001Params {
+        Dwm1001Params {
+            level_bias: false,
+            clock_offset_ppm: 0.0,
+            los_dropout_probability: 0.0,
+            ..Dwm1001Params::default()
+        }
+    }
+
+    /// GDOP = √trace((HᵀH)⁻¹), H the unit line-of-sight vectors (closed form per geometry).
+    fn gdop(anchors: &[Point2<f64>], tag: Point2<f64>) -> f64 {
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for a in anchors {
+            let u = (tag - a).normalize();
+            sxx += u.x * u.x;
+            sxy += u.x * u.y;
+            syy += u.y * u.y;
+        }
+        ((sxx + syy) / (sxx * syy - sxy * sxy)).sqrt()
+    }
+
+    fn rmse(
+        p: Dwm1001Params,
+        anchors: &[Point2<f64>],
+        scene: &Scene,
+        tag: (f64, f64),
+        n: u64,
+    ) -> f64 {
+        let mut uwb = Dwm1001::new(p, anchors, 11).unwrap();
+        let sum: f64 = (0..n)
+            .map(|k| {
+                let fix = uwb
+                    .measure(&truth(tag.0, tag.1, k * 100_000), scene)
+                    .fix
+                    .unwrap();
+                (fix.position_m - Vector2::new(tag.0, tag.1)).norm_squared()
+            })
+            .sum();
+        (sum / n as f64).sqrt()
+    }
+
+    #[test]
+    fn position_rmse_is_gdop_times_sigma_inside_and_outside_the_hull() {
+        let p = clean();
+        let sigma = (p.sigma_los_m.powi(2) + p.quantum_m.powi(2) / 12.0).sqrt();
+        let anchors = square();
+        let scene = Scene::default();
+        let inside = (5.0, 5.0);
+        let outside = (25.0, 5.0);
+        let r_in = rmse(p, &anchors, &scene, inside, 3000);
+        let r_out = rmse(p, &anchors, &scene, outside, 3000);
+        let e_in = sigma * gdop(&anchors, Point2::new(inside.0, inside.1));
+        let e_out = sigma * gdop(&anchors, Point2::new(outside.0, outside.1));
+        assert!((gdop(&anchors, Point2::new(5.0, 5.0)) - 1.0).abs() < 1e-12); // HᵀH = 2I at the centre
+        assert!((r_in / e_in - 1.0).abs() < 0.2, "inside: {r_in} vs {e_in}");
+        assert!(
+            (r_out / e_out - 1.0).abs() < 0.2,
+            "outside: {r_out} vs {e_out}"
+        );
+        assert!(
+            r_out > 1.5 * r_in,
+            "outside {r_out} should exceed inside {r_in}"
+        );
+    }
+
+    #[test]
+    fn reported_covariance_is_gdop_based() {
+        let p = clean();
+        let mut uwb = Dwm1001::new(p, &square(), 3).unwrap();
+        let fix = uwb
+            .measure(&truth(5.0, 5.0, 0), &Scene::default())
+            .fix
+            .unwrap();
+        let sigma2 = p.sigma_los_m.powi(2) + p.quantum_m.powi(2) / 12.0;
+        // At the centre of the square HᵀH ≈ 2I: each axis has σ²/2.
+        assert!(
+            (fix.position_var_m2.x / (sigma2 / 2.0) - 1.0).abs() < 0.02,
+            "{}",
+            fix.position_var_m2.x
+        );
+        assert_eq!(fix.t_meas_us, 0);
+        assert_eq!(fix.t_us, p.latency_us);
+    }
+
+    fn mean_error(scene: &Scene, anchor: usize, n: u64) -> f64 {
+        let mut uwb = Dwm1001::new(clean(), &square(), 5).unwrap();
+        let mut errors = Vec::new();
+        for k in 0..n {
+            let m = uwb.measure(&truth(5.0, 5.0, k * 100_000), scene);
+            errors.extend(
+                m.ranges
+                    .iter()
+                    .filter(|r| r.anchor == anchor)
+                    .map(|r| r.range_m - r.true_range_m),
+            );
+        }
+        errors.iter().sum::<f64>() / errors.len() as f64
+    }
+
+    #[test]
+    fn wooden_obstacle_shifts_its_range_by_the_configured_mean_bias() {
+        // A 0.3 m × 0.3 m wooden block on the line from the tag (5, 5) to anchor 0 (0, 0).
+        let c = Point2::new(2.5, 2.5);
+        let block = Polygon {
+            points: vec![
+                c + Vector2::new(-0.15, -0.15),
+                c + Vector2::new(0.15, -0.15),
+                c + Vector2::new(0.15, 0.15),
+                c + Vector2::new(-0.15, 0.15),
+            ],
+            material: Material::Wood,
+        };
+        let wood = Scene {
+            polygons: vec![block],
+            ..Scene::default()
+        };
+        let shift = mean_error(&wood, 0, 20_000) - mean_error(&Scene::default(), 0, 20_000);
+        let expected = Material::Wood.props().uwb_nlos_bias_mean_m;
+        assert!(
+            (shift / expected - 1.0).abs() < 0.1,
+            "shift {shift} vs configured {expected}"
+        );
+        // The other anchors are unaffected.
+        assert!(mean_error(&wood, 2, 5000).abs() < 0.005);
+    }
+
+    #[test]
+    fn concrete_wall_is_flagged_nlos() {
+        let wall = Scene {
+            segments: vec![Segment {
+                a: Point2::new(2.0, -1.0),
+                b: Point2::new(-1.0, 2.0),
+                material: Material::Concrete,
+            }],
+            ..Scene::default()
+        };
+        let mut uwb = Dwm1001::new(Dwm1001Params::default(), &square(), 9).unwrap();
+        let (mut flagged, mut total) = (0, 0);
+        for k in 0..500 {
+            for r in uwb.measure(&truth(5.0, 5.0, k * 100_000), &wall).ranges {
+                if r.anchor == 0 {
+                    assert!(r.nlos);
+                    total += 1;
+                    flagged += usize::from(r.nlos_suspected);
+                } else {
+                    assert!(!r.nlos);
+                }
+            }
+        }
+        assert!(flagged as f64 > 0.95 * total as f64, "{flagged}/{total}");
+        // The concrete crossing drops ranges (30 % per crossing).
+        assert!((total as f64 / 500.0 - 0.7).abs() < 0.07, "{total}");
+    }
+
+    #[test]
+    fn fewer_than_three_ranges_give_no_fix() {
+        let mut uwb = Dwm1001::new(clean(), &square(), 1).unwrap();
+        uwb.set_anchor_enabled(1, false);
+        let three = uwb.measure(&truth(5.0, 5.0, 0), &Scene::default());
+        assert_eq!(three.ranges.len(), 3);
+        assert!(three.fix.is_some());
+        uwb.set_anchor_enabled(2, false);
+        let two = uwb.measure(&truth(5.0, 5.0, 100_000), &Scene::default());
+        assert_eq!(two.ranges.len(), 2);
+        assert!(two.fix.is_none());
+    }
+
+    #[test]
+    fn velocity_from_successive_fixes() {
+        let mut uwb = Dwm1001::new(clean(), &square(), 2).unwrap();
+        let mut last = None;
+        let mut sum = Vector2::zeros();
+        for k in 0..200u64 {
+            let x = 3.0 + 0.1 * k as f64 * 0.1; // 0.1 m/s along x at 10 Hz
+            let fix = uwb
+                .measure(&truth(x, 5.0, k * 100_000), &Scene::default())
+                .fix
+                .unwrap();
+            if k > 0 {
+                sum += fix.velocity_mps;
+            }
+            last = Some(fix);
+        }
+        let mean = sum / 199.0;
+        assert!((mean.x - 0.1).abs() < 0.01 && mean.y.abs() < 0.01, "{mean}");
+        assert!(last.unwrap().velocity_var_m2ps2.x < 1.0);
+    }
+
+    #[test]
+    fn level_bias_table_ends() {
+        assert_eq!(level_bias_m(-100.0), 0.11);
+        assert_eq!(level_bias_m(-50.0), -0.20);
+        assert!((level_bias_m(-91.0) - 0.095).abs() < 1e-12);
+    }
+
+    #[test]
+    fn extra_bias_fault_shifts_range() {
+        let scene = Scene::default();
+        let mut a = Dwm1001::new(clean(), &square(), 4).unwrap();
+        let mut b = Dwm1001::new(clean(), &square(), 4).unwrap();
+        b.set_extra_bias_m(3, 0.5);
+        let ra = a.measure(&truth(5.0, 5.0, 0), &scene).ranges;
+        let rb = b.measure(&truth(5.0, 5.0, 0), &scene).ranges;
+        assert!((rb[3].range_m - ra[3].range_m - 0.5).abs() < 0.005);
+        assert_eq!(ra[0].range_m, rb[0].range_m);
+    }
+}
