@@ -1,14 +1,22 @@
 //! `feel`: the FEEL simulator's command line. Thin: parsing, terminal output, exit codes;
 //! the work is done in feel-sim.
 
-use std::path::PathBuf;
+mod progress;
+
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use feel_sim::batch::{self, BatchOptions, Shard};
+use feel_sim::output::{AtomicFile, SamplesWriter, TraceWriter};
+use feel_sim::runner::{self, Observer};
 
 /// FEEL simulator: energy-aware indoor-vehicle localization (IMU + UWB + radar, EKF, ASA).
+///
+/// With no command, runs the default scenario (E1, straight track, 4 km/h) and prints its
+/// results table.
 #[derive(Parser, Debug)]
-#[command(name = "feel", version, about, long_about = None)]
+#[command(name = "feel", version, about, long_about)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -16,12 +24,83 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run one scenario headless and print its results table.
+    Run(RunArgs),
     /// Validate a world or scenario file and print what it holds.
     Check {
         /// A world (`worlds/*.ron`) or scenario (`scenarios/*.ron`) file.
         file: PathBuf,
     },
+    /// Run scenarios × seeds in parallel; write runs.csv, runs.jsonl, summary.csv/.md.
+    ///
+    /// Each job's seed comes from the scenario name and the seed index, so the rows are the
+    /// same whatever --threads and however the batch is sharded. Finished jobs are kept
+    /// (DIR/jobs/); --resume continues a killed batch.
+    Batch(BatchArgs),
+    /// Measure the simulator's speed: real-time factor, per-part breakdown, and the bare
+    /// physics loop over the same world (build with --release).
+    Bench {
+        /// Scenario to time (default: E2 straight at 4 km/h, three estimators, maximum rates).
+        #[arg(default_value = "scenarios/e2-straight-high.ron")]
+        scenario: PathBuf,
+        /// Runs to take the median of.
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
+    /// Merge the output folders of a sharded batch into one.
+    Merge {
+        /// Where the merged batch goes (must not hold a batch yet).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// The shards' output folders.
+        #[arg(required = true, value_name = "SHARD_DIR")]
+        inputs: Vec<PathBuf>,
+    },
 }
+
+#[derive(clap::Args, Debug)]
+struct BatchArgs {
+    /// Scenario files (`scenarios/*.ron`).
+    #[arg(required = true)]
+    scenarios: Vec<PathBuf>,
+    /// Seeds per scenario.
+    #[arg(long, default_value_t = 10)]
+    seeds: u32,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out/batch")]
+    out: PathBuf,
+    /// Run only shard I of N (0 ≤ I < N), e.g. from SLURM_ARRAY_TASK_ID or
+    /// JOB_COMPLETION_INDEX; merge the shards' folders with `feel merge`.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// Continue the batch in --out: skip the jobs already finished there.
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(clap::Args, Debug, Default)]
+struct RunArgs {
+    /// The scenario file (`scenarios/*.ron`).
+    scenario: PathBuf,
+    /// Seed for every random draw (overrides the scenario's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Write the run summary as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write one CSV row per 10 ms (truth, estimate, error, rates, power) to FILE.
+    #[arg(long, value_name = "FILE.csv")]
+    trace: Option<PathBuf>,
+    /// Write every sensor sample the estimators saw as CSV files into DIR.
+    #[arg(long, value_name = "DIR")]
+    samples: Option<PathBuf>,
+}
+
+/// The scenario `feel` runs with no arguments.
+const DEFAULT_SCENARIO: &str = "scenarios/e1-straight-high.ron";
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -36,16 +115,218 @@ fn main() -> ExitCode {
         }
     };
     match cli.command {
-        Some(Command::Check { file }) => not_yet("check", &file),
-        None => not_yet("run", &PathBuf::from("scenarios/e1-straight-high.ron")),
+        Some(Command::Run(args)) => run(&args),
+        Some(Command::Check { file }) => check(&file),
+        Some(Command::Batch(args)) => run_batch(&args),
+        Some(Command::Merge { out, inputs }) => merge(&inputs, &out),
+        Some(Command::Bench { scenario, repeats }) => bench(&scenario, repeats),
+        None => run(&RunArgs {
+            scenario: default_scenario(),
+            ..RunArgs::default()
+        }),
     }
 }
 
-/// A command whose implementation has not landed: say so, never pretend success.
-fn not_yet(command: &str, file: &std::path::Path) -> ExitCode {
-    eprintln!(
-        "feel {command} {}: not available yet in this build",
-        file.display()
+/// The default scenario from the working directory, else from the source tree it was built in.
+fn default_scenario() -> PathBuf {
+    let here = PathBuf::from(DEFAULT_SCENARIO);
+    if here.exists() {
+        here
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_SCENARIO)
+    }
+}
+
+fn check(file: &Path) -> ExitCode {
+    match feel_sim::check_file(file) {
+        Ok(summary) => {
+            println!("{summary}");
+            ExitCode::SUCCESS
+        }
+        Err(err) => {
+            eprintln!("error: {err}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: &RunArgs) -> ExitCode {
+    let mut scenario = match feel_sim::load_scenario(&args.scenario) {
+        Ok(s) => s,
+        Err(err) => {
+            eprintln!("error: {err}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    match run_loaded(&scenario, args) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run_loaded(scenario: &feel_sim::Scenario, args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let mut trace = args.trace.as_deref().map(TraceWriter::create).transpose()?;
+    let mut samples = args
+        .samples
+        .as_deref()
+        .map(SamplesWriter::create)
+        .transpose()?;
+    let mut observers: Vec<&mut dyn Observer> = Vec::new();
+    if let Some(t) = trace.as_mut() {
+        observers.push(t);
+    }
+    if let Some(s) = samples.as_mut() {
+        observers.push(s);
+    }
+    let outcome = runner::run(scenario, &mut observers)?;
+    print!("{}", outcome.summary.table());
+    if let Some(path) = &args.json {
+        let mut json = serde_json::to_string_pretty(&outcome.summary)?;
+        json.push('\n');
+        AtomicFile::write_all(path, json.as_bytes())?;
+    }
+    Ok(match outcome.failure {
+        Some(why) => {
+            eprintln!("run failed: {why}");
+            ExitCode::from(1)
+        }
+        None => ExitCode::SUCCESS,
+    })
+}
+
+fn run_batch(args: &BatchArgs) -> ExitCode {
+    let mut scenarios = Vec::with_capacity(args.scenarios.len());
+    for path in &args.scenarios {
+        match feel_sim::load_scenario(path) {
+            Ok(s) => scenarios.push(s),
+            Err(err) => {
+                eprintln!("error: {err}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let named: Vec<(PathBuf, String)> = scenarios
+        .iter()
+        .map(|s| (s.path.clone(), s.name.clone()))
+        .collect();
+    let opts = BatchOptions {
+        threads: args.threads,
+        out_dir: args.out.clone(),
+        shard: args.shard,
+        resume: args.resume,
+    };
+    let outcome = batch::plan_jobs(&named, args.seeds).and_then(|jobs| {
+        batch::run_batch(&jobs, &opts, &progress::BatchProgress::stderr(), |job| {
+            let template = scenarios
+                .iter()
+                .find(|s| s.name == job.scenario_name)
+                .ok_or_else(|| format!("scenario {} not loaded", job.scenario_name))?;
+            let mut scenario = template.clone();
+            scenario.seed = job.seed;
+            runner::run(&scenario, &mut [])
+                .map(|o| o.summary)
+                .map_err(|e| e.to_string())
+        })
+    });
+    report_batch(outcome)
+}
+
+fn merge(inputs: &[PathBuf], out: &Path) -> ExitCode {
+    report_batch(batch::merge(inputs, out))
+}
+
+/// Prints where a batch's outputs are and what is missing; the exit status says whether
+/// every planned job has its result (0), some failed (1), or the input was bad (2).
+fn report_batch(outcome: Result<batch::BatchReport, batch::BatchError>) -> ExitCode {
+    match outcome {
+        Ok(report) => {
+            println!(
+                "{}: {} job(s) planned, {} run now, {} already done, {} row(s) in runs.csv",
+                report.out_dir.display(),
+                report.planned,
+                report.ran,
+                report.skipped,
+                report.rows
+            );
+            for failure in &report.failed {
+                eprintln!("failed: {}: {}", failure.job, failure.error);
+            }
+            for job in &report.missing {
+                eprintln!("missing: {job}");
+            }
+            if report.is_complete() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(err) => {
+            eprintln!("error: {err}");
+            ExitCode::from(if err.is_bad_input() { 2 } else { 1 })
+        }
+    }
+}
+
+fn bench(path: &Path, repeats: usize) -> ExitCode {
+    let scenario = match feel_sim::load_scenario(path) {
+        Ok(s) => s,
+        Err(err) => {
+            eprintln!("error: {err}");
+            return ExitCode::from(2);
+        }
+    };
+    if cfg!(debug_assertions) {
+        eprintln!("note: a debug build; measure with `cargo run --release -- bench`");
+    }
+    let report = match feel_sim::bench::bench(&scenario, repeats) {
+        Ok(r) => r,
+        Err(err) => {
+            eprintln!("error: {err}");
+            return ExitCode::from(1);
+        }
+    };
+    let p = &report.profile;
+    let parts = [
+        ("physics", p.physics_s),
+        ("IMU", p.imu_s),
+        ("UWB", p.uwb_s),
+        ("radar", p.radar_s),
+        ("fusion", p.fusion_s),
+        ("bookkeeping", p.bookkeeping_s),
+    ];
+    let total: f64 = parts.iter().map(|(_, s)| s).sum();
+    let sim_s = report.summary.sim_time_s;
+    println!(
+        "{}: {:.2} s simulated, {} estimator(s), one thread",
+        report.summary.scenario,
+        sim_s,
+        report.summary.estimators.len()
     );
-    ExitCode::from(2)
+    println!(
+        "whole loop     {:>8.0}x real time (median of {repeats})",
+        report.realtime_factor
+    );
+    println!(
+        "bare physics   {:>8.0}x real time (rapier step over the same colliders)",
+        report.bare_physics_realtime_factor
+    );
+    println!(
+        "ratio          {:>8.2} of the bare-physics rate",
+        report.realtime_factor / report.bare_physics_realtime_factor
+    );
+    println!("breakdown (profiled run, µs per simulated second):");
+    for (name, seconds) in parts {
+        println!(
+            "  {name:<12} {:>8.0} µs  {:>5.1} %",
+            seconds / sim_s * 1e6,
+            100.0 * seconds / total
+        );
+    }
+    ExitCode::SUCCESS
 }

@@ -2,6 +2,11 @@
 //! readings, f32 and f64, accelerations, turn rates, fix rates, values and variances spanning 14
 //! decades) the
 //! state covariance stays symmetric, positive semi-definite and finite, and the state finite.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "tests fail loudly on unexpected errors"
+)]
 
 mod common;
 

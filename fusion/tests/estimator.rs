@@ -1,6 +1,11 @@
 //! Behaviour of the estimators against independently derived numbers: exact measurements
 //! converge, the error variance matches the discrete Riccati solution, calibration removes the
 //! biases, bad samples are rejected, f32 agrees with f64.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "tests fail loudly on unexpected errors"
+)]
 
 mod common;
 

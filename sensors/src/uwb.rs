@@ -89,6 +89,9 @@ pub struct Dwm1001Params {
     /// Gap above which the tag treats a range as NLOS, dB (DW1000 user manual §4.7.1,
     /// APS006 part 3: > 10 dB suggests NLOS).
     pub nlos_gap_threshold_db: f64,
+    /// Range σ the location engine assumes for a range it suspects of NLOS, m (the NLOS
+    /// biases of the materials table are tens of cm to ~1 m).
+    pub sigma_nlos_suspected_m: f64,
     /// Fix latency from ranging to the MCU, µs: the PANS `dwm_loc_get` TLV response with four
     /// anchors (109 bytes) over the 115 200 Bd UART takes 109·10/115 200 s = 9.46 ms.
     pub latency_us: u64,
@@ -112,6 +115,7 @@ impl Default for Dwm1001Params {
             los_first_path_gap_db: 3.0,
             first_path_gap_sigma_db: 1.5,
             nlos_gap_threshold_db: 10.0,
+            sigma_nlos_suspected_m: 0.5,
             latency_us: 9_460,
             max_velocity_gap_s: 1.0,
             unknown_velocity_var_m2ps2: 100.0,
@@ -138,6 +142,7 @@ impl Dwm1001Params {
             ("reply_time_us", self.reply_time_us),
             ("clock_offset_ppm", self.clock_offset_ppm),
             ("first_path_gap_sigma_db", self.first_path_gap_sigma_db),
+            ("sigma_nlos_suspected_m", self.sigma_nlos_suspected_m),
             ("los_first_path_gap_db", self.los_first_path_gap_db),
             ("nlos_gap_threshold_db", self.nlos_gap_threshold_db),
         ] {
@@ -332,27 +337,48 @@ impl Dwm1001 {
         UwbMeasurement { ranges, fix }
     }
 
-    /// The location engine: Gauss–Newton least squares over the ranges from the previous fix
-    /// (or the anchors' centroid), covariance σ²(JᵀJ)⁻¹, velocity by differencing.
+    /// The location engine: weighted Gauss–Newton least squares from the previous fix (or
+    /// the anchors' centroid). Ranges the first-path power gap flags as NLOS are left out
+    /// while three others remain, and otherwise weighted by `sigma_nlos_suspected_m`. The
+    /// covariance is (JᵀWJ)⁻¹ scaled up by the residuals' χ² per degree of freedom when they
+    /// exceed the noise model (an undetected NLOS range then shows in the covariance);
+    /// velocity by differencing.
     fn locate(&mut self, t_us: u64, ranges: &[AnchorRange]) -> Option<UwbFix<f64>> {
-        if ranges.len() < 3 {
+        let clear = ranges.iter().filter(|r| !r.nlos_suspected).count();
+        let used: Vec<(&AnchorRange, f64)> = ranges
+            .iter()
+            .filter(|r| clear < 3 || !r.nlos_suspected)
+            .map(|r| {
+                let sigma = if r.nlos_suspected {
+                    self.p.sigma_nlos_suspected_m
+                } else {
+                    self.p.sigma_los_m
+                };
+                (r, 1.0 / (sigma * sigma + self.p.quantum_m.powi(2) / 12.0))
+            })
+            .collect();
+        if used.len() < 3 {
             return None;
         }
         let centroid =
             self.anchors.iter().map(|a| a.coords).sum::<Vector2<f64>>() / self.anchors.len() as f64;
         let mut x = self.last.map_or(centroid, |(_, p, _)| p);
-        let mut jtj = Matrix2::zeros();
+        let mut jtwj = Matrix2::zeros();
+        let mut chi2 = 0.0;
         for _ in 0..10 {
-            jtj = Matrix2::zeros();
-            let mut jtr = Vector2::zeros();
-            for r in ranges {
+            jtwj = Matrix2::zeros();
+            let mut jtwr = Vector2::zeros();
+            chi2 = 0.0;
+            for &(r, w) in &used {
                 let diff = x - self.anchors[r.anchor].coords;
                 let dist = diff.norm().max(1e-9);
                 let u = diff / dist;
-                jtj += u * u.transpose();
-                jtr += u * (dist - r.range_m);
+                let residual = dist - r.range_m;
+                jtwj += u * u.transpose() * w;
+                jtwr += u * (residual * w);
+                chi2 += w * residual * residual;
             }
-            let step = jtj.try_inverse()? * jtr;
+            let step = jtwj.try_inverse()? * jtwr;
             x -= step;
             if step.norm_squared() < 1e-12 {
                 break;
@@ -361,8 +387,9 @@ impl Dwm1001 {
         if !(x.x.is_finite() && x.y.is_finite()) {
             return None;
         }
-        let sigma2 = self.p.sigma_los_m.powi(2) + self.p.quantum_m.powi(2) / 12.0;
-        let cov = jtj.try_inverse()? * sigma2;
+        // χ² of the last iteration (at the converged x to first order), n − 2 degrees of freedom.
+        let dof = used.len() as f64 - 2.0;
+        let cov = jtwj.try_inverse()? * (chi2 / dof).max(1.0);
         let (velocity_mps, velocity_var) = match self.last {
             Some((t0, p0, c0))
                 if t_us > t0 && (t_us - t0) as f64 * 1e-6 <= self.p.max_velocity_gap_s =>

@@ -52,6 +52,9 @@ pub struct EstimatorSummary {
     pub p95_error_m: f64,
     /// Median compute time of one fusion step (predict + update when one is due), ns.
     pub step_ns: f64,
+    /// IMU steps the fusion core rejected (non-finite input, numerical failure); the
+    /// prediction stood and the run went on.
+    pub rejected_steps: u64,
 }
 
 /// Energy over the run, J.
@@ -93,4 +96,75 @@ pub struct LatencySummary {
     pub mean: f64,
     /// 99th percentile, ms.
     pub p99: f64,
+}
+
+impl RunSummary {
+    /// A readable table of the run, for the terminal.
+    pub fn table(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "scenario {}  (world {}, {} track, {:.1} km/h, seed {})",
+            self.scenario, self.world, self.track, self.speed_kmh, self.seed
+        );
+        let _ = writeln!(
+            out,
+            "simulated {:.2} s in {:.3} s ({:.0}x real time); track {}, {} collision(s)",
+            self.sim_time_s,
+            self.wall_time_s,
+            self.realtime_factor,
+            if self.track_completed {
+                "completed"
+            } else {
+                "NOT completed"
+            },
+            self.collisions
+        );
+        if !self.faults.is_empty() {
+            let _ = writeln!(out, "faults: {}", self.faults.join("; "));
+        }
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "{:<10} {:>9} {:>9} {:>9} {:>9}",
+            "estimator", "RMSE cm", "p95 cm", "max cm", "step ns"
+        );
+        for e in &self.estimators {
+            let _ = writeln!(
+                out,
+                "{:<10} {:>9.2} {:>9.2} {:>9.2} {:>9.0}",
+                e.name,
+                e.rmse_m * 100.0,
+                e.p95_error_m * 100.0,
+                e.max_error_m * 100.0,
+                e.step_ns
+            );
+        }
+        let en = &self.energy;
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "energy     IMU {:.2} J, UWB {:.2} J, radar {:.2} J; sensing {:.2} J, system {:.2} J",
+            en.imu_j, en.uwb_j, en.radar_j, en.sensing_j, en.system_j
+        );
+        let _ = writeln!(
+            out,
+            "           at maximum rates {:.2} J: saving {:.1} %; mean sensing power {:.3} W",
+            en.fixed_rate_sensing_j,
+            en.sensing_saving * 100.0,
+            en.mean_sensing_power_w
+        );
+        let _ = writeln!(
+            out,
+            "samples    IMU {}, UWB {}, radar {}",
+            self.samples.imu, self.samples.uwb, self.samples.radar
+        );
+        let _ = writeln!(
+            out,
+            "latency    mean {:.2} ms, p99 {:.2} ms (measurement to fused estimate)",
+            self.latency_ms.mean, self.latency_ms.p99
+        );
+        out
+    }
 }

@@ -1,4 +1,9 @@
 //! Helpers shared by the integration tests: a seeded noise source and message builders.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "tests fail loudly on unexpected errors"
+)]
 #![allow(dead_code)] // each test binary uses a different subset
 
 use feel_fusion::{ImuSample, RadarFix, TimeUs, UwbFix};

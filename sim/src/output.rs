@@ -1,0 +1,258 @@
+//! Files a run writes: the trace (`--trace`), every sensor sample (`--samples DIR`), and the
+//! atomic-write helper they and the JSON summary share. Formats: docs/formats.md.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use feel_fusion::{ImuSample, TimeUs};
+use feel_sensors::GroundTruth;
+use feel_sensors::radar::RadarFrame;
+use feel_sensors::uwb::UwbMeasurement;
+
+use crate::runner::{ObserveError, Observer, TickView};
+
+/// A file written beside its destination under a temporary name and renamed into place on
+/// [`AtomicFile::commit`], so a reader (or a crash) never sees half a file. Dropped without a
+/// commit, the temporary file is removed.
+pub struct AtomicFile {
+    path: PathBuf,
+    temp: PathBuf,
+    writer: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    /// Starts writing `path` (its folder must exist).
+    pub fn create(path: &Path) -> Result<Self, ObserveError> {
+        let name = path
+            .file_name()
+            .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+        let temp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+        let file = File::create(&temp).map_err(|e| ObserveError::io(path, &e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            temp,
+            writer: Some(BufWriter::new(file)),
+        })
+    }
+
+    /// Writes `bytes` to `path` atomically in one go.
+    pub fn write_all(path: &Path, bytes: &[u8]) -> Result<(), ObserveError> {
+        let mut file = Self::create(path)?;
+        file.writer()?
+            .write_all(bytes)
+            .map_err(|e| ObserveError::io(path, &e))?;
+        file.commit()
+    }
+
+    /// The buffered writer (an error once committed).
+    pub fn writer(&mut self) -> Result<&mut BufWriter<File>, ObserveError> {
+        let path = self.path.clone();
+        self.writer.as_mut().ok_or_else(|| ObserveError {
+            what: path.display().to_string(),
+            message: "already committed".into(),
+        })
+    }
+
+    /// Flushes, syncs and renames the file into place.
+    pub fn commit(&mut self) -> Result<(), ObserveError> {
+        let Some(writer) = self.writer.take() else {
+            return Ok(());
+        };
+        let file = writer
+            .into_inner()
+            .map_err(|e| ObserveError::io(&self.path, e.error()))?;
+        file.sync_all()
+            .map_err(|e| ObserveError::io(&self.path, &e))?;
+        std::fs::rename(&self.temp, &self.path).map_err(|e| ObserveError::io(&self.path, &e))
+    }
+
+    fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), ObserveError> {
+        let path = self.path.clone();
+        self.writer()?
+            .write_fmt(args)
+            .map_err(|e| ObserveError::io(&path, &e))
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.writer.take().is_some() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// `--trace FILE.csv`: one row per 10 ms of the primary estimator against the truth.
+pub struct TraceWriter {
+    file: AtomicFile,
+}
+
+/// The trace's header (DESIGN.md "Command line").
+pub const TRACE_HEADER: &str = "t_s,x_true_m,y_true_m,theta_true_rad,x_est_m,y_est_m,err_m,f_uwb_hz,f_radar_hz,sensing_power_w,nearest_m";
+
+impl TraceWriter {
+    /// Starts the trace at `path`.
+    pub fn create(path: &Path) -> Result<Self, ObserveError> {
+        let mut file = AtomicFile::create(path)?;
+        file.line(format_args!("{TRACE_HEADER}\n"))?;
+        Ok(Self { file })
+    }
+}
+
+impl Observer for TraceWriter {
+    fn tick(&mut self, view: &TickView<'_>) -> Result<(), ObserveError> {
+        let truth = view.truth;
+        let Some(primary) = view.estimates.first() else {
+            return Ok(());
+        };
+        self.file.line(format_args!(
+            "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{}\n",
+            seconds(truth.t_us),
+            truth.position_m.x,
+            truth.position_m.y,
+            truth.heading_rad,
+            primary.position_m.x,
+            primary.position_m.y,
+            primary.error_m,
+            view.f_uwb_hz,
+            view.f_radar_hz,
+            view.sensing_power_w,
+            view.nearest_m
+                .map_or_else(String::new, |d| format!("{d:.3}")),
+        ))
+    }
+
+    fn finish(&mut self) -> Result<(), ObserveError> {
+        self.file.commit()
+    }
+}
+
+/// `--samples DIR`: every sample the estimators saw, for users' own filters and firmware.
+pub struct SamplesWriter {
+    imu: AtomicFile,
+    uwb: AtomicFile,
+    uwb_ranges: AtomicFile,
+    radar: AtomicFile,
+    radar_points: AtomicFile,
+}
+
+impl SamplesWriter {
+    /// Creates `dir` if needed and starts its five CSV files.
+    pub fn create(dir: &Path) -> Result<Self, ObserveError> {
+        std::fs::create_dir_all(dir).map_err(|e| ObserveError::io(dir, &e))?;
+        let start = |name: &str, header: &str| -> Result<AtomicFile, ObserveError> {
+            let mut file = AtomicFile::create(&dir.join(name))?;
+            file.line(format_args!("{header}\n"))?;
+            Ok(file)
+        };
+        Ok(Self {
+            imu: start("imu.csv", "t_us,ax_mps2,ay_mps2,gz_radps")?,
+            uwb: start(
+                "uwb.csv",
+                "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,n_ranges",
+            )?,
+            uwb_ranges: start("uwb_ranges.csv", "t_us,anchor,range_m,nlos")?,
+            radar: start(
+                "radar.csv",
+                "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,nearest_m,n_points",
+            )?,
+            radar_points: start("radar_points.csv", "t_us,x_m,y_m,radial_mps,snr_db,ghost")?,
+        })
+    }
+}
+
+impl Observer for SamplesWriter {
+    fn imu(&mut self, s: &ImuSample<f64>) -> Result<(), ObserveError> {
+        self.imu.line(format_args!(
+            "{},{:.6},{:.6},{:.7}\n",
+            s.t_us, s.accel_body_mps2.x, s.accel_body_mps2.y, s.gyro_z_radps
+        ))
+    }
+
+    fn uwb(
+        &mut self,
+        t_us: TimeUs,
+        _truth: &GroundTruth,
+        m: &UwbMeasurement,
+    ) -> Result<(), ObserveError> {
+        for r in &m.ranges {
+            self.uwb_ranges.line(format_args!(
+                "{t_us},{},{:.4},{}\n",
+                r.anchor,
+                r.range_m,
+                u8::from(r.nlos)
+            ))?;
+        }
+        if let Some(f) = &m.fix {
+            self.uwb.line(format_args!(
+                "{},{},{:.4},{:.4},{:.4},{:.4},{:.6},{:.6},{}\n",
+                f.t_us,
+                f.t_meas_us,
+                f.position_m.x,
+                f.position_m.y,
+                f.velocity_mps.x,
+                f.velocity_mps.y,
+                f.position_var_m2.x,
+                f.position_var_m2.y,
+                m.ranges.len()
+            ))?;
+        }
+        Ok(())
+    }
+
+    fn radar(
+        &mut self,
+        t_us: TimeUs,
+        truth: &GroundTruth,
+        frame: &RadarFrame,
+    ) -> Result<(), ObserveError> {
+        // Points in the world frame, placed with the true pose at measurement time.
+        for p in &frame.points {
+            let w = p.world_position(truth.position_m, truth.heading_rad);
+            self.radar_points.line(format_args!(
+                "{t_us},{:.4},{:.4},{:.4},{:.1},{}\n",
+                w.x,
+                w.y,
+                p.radial_mps,
+                p.snr_db,
+                u8::from(p.ghost)
+            ))?;
+        }
+        if let Some(f) = &frame.fix {
+            self.radar.line(format_args!(
+                "{},{},{:.4},{:.4},{:.4},{:.4},{:.6},{:.6},{},{}\n",
+                f.t_us,
+                f.t_meas_us,
+                f.position_m.x,
+                f.position_m.y,
+                f.velocity_mps.x,
+                f.velocity_mps.y,
+                f.position_var_m2.x,
+                f.position_var_m2.y,
+                frame
+                    .nearest_m
+                    .map_or_else(String::new, |d| format!("{d:.3}")),
+                frame.points.len()
+            ))?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), ObserveError> {
+        for file in [
+            &mut self.imu,
+            &mut self.uwb,
+            &mut self.uwb_ranges,
+            &mut self.radar,
+            &mut self.radar_points,
+        ] {
+            file.commit()?;
+        }
+        Ok(())
+    }
+}
+
+fn seconds(t_us: TimeUs) -> f64 {
+    t_us as f64 * 1e-6
+}

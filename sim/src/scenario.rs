@@ -1,0 +1,715 @@
+//! Scenarios: a world, a track, the speed, the estimators, ASA, sensor rates and faults
+//! (docs/formats.md "Scenario file"), loaded from RON and validated.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use feel_fusion::{AsaParams, EstimatorKind, RateParams};
+use nalgebra::{Point2, Vector2};
+use rapier2d::parry::query::intersection_test;
+use rapier2d::prelude::{Pose, SharedShape};
+
+use crate::error::{LoadError, finite, invalid, parse_ron, positive, read_text};
+use crate::spec::{
+    AsaSpec, ControlSpec, EstimatorSpec, FaultSpec, RateSpec, ScenarioSpec, TrackSpec, Xy,
+};
+use crate::track::{Piece, Track, TrackGeometry};
+use crate::vehicle::VehicleParams;
+use crate::world::{World, file_stem, load_world, to_glam};
+
+/// Highest speed of the AIV, km/h (paper §IV-A: "high" speed profile, the vehicle maximum).
+pub const MAX_SPEED_KMH: f64 = 4.0;
+/// Highest UWB rate of the DWM1001 location engine, Hz (paper §II: "maximum sensing frequency
+/// of 10 Hz").
+pub const UWB_MAX_HZ: f64 = 10.0;
+/// Highest AWR1843 frame rate used in the paper, Hz (§IV-A: f_r(max) = 130 Hz).
+pub const RADAR_MAX_HZ: f64 = 130.0;
+/// Physics rates the scenario may ask for, Hz: divisors of the 1 kHz IMU/EKF rate (§IV-A) no
+/// slower than 500 Hz, where the explicit tyre forces of the vehicle model stay stable (at
+/// 250 Hz the wheel speed loops and tyres fall into a yaw limit cycle).
+pub const PHYSICS_RATES_HZ: [f64; 2] = [500.0, 1000.0];
+/// Longest lap, m (bounds the footprint check: 200 000 poses).
+pub const MAX_LAP_M: f64 = 10_000.0;
+/// Spacing of the poses at which the vehicle's footprint is checked against obstacles, m.
+const FOOTPRINT_CHECK_STEP_M: f64 = 0.05;
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Short name (default: the file name).
+    pub name: String,
+    /// The scenario file.
+    pub path: PathBuf,
+    /// The world the scenario names.
+    pub world: World,
+    /// The path to follow.
+    pub track: Track,
+    /// Cruise speed, km/h, in (0, 4].
+    pub speed_kmh: f64,
+    /// Laps of a closed track (1 for open tracks).
+    pub laps: u32,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Estimators run side by side, first primary; no duplicates.
+    pub estimators: Vec<EstimatorKind>,
+    /// Adaptive sensing parameters, `None` for fixed rates.
+    pub asa: Option<AsaParams>,
+    /// Fixed sensor rates (ASA off) or the starting rates' upper bounds.
+    pub sensors: SensorSettings,
+    /// Injected faults, in file order.
+    pub faults: Vec<Fault>,
+    /// Which pose the controller steers by.
+    pub control: ControlSource,
+    /// Physics (and ground-truth) rate, Hz: one of [`PHYSICS_RATES_HZ`].
+    pub physics_hz: f64,
+    /// Standstill before the vehicle moves (gyro calibration), s.
+    pub calibration_s: f64,
+    /// Whether the track may touch obstacles (a collision test); otherwise a track through an
+    /// obstacle is a load error.
+    pub collisions_expected: bool,
+}
+
+/// Fixed sensor rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorSettings {
+    /// UWB rate, Hz, in (0, 10].
+    pub uwb_rate_hz: f64,
+    /// Radar frame rate, Hz, in (0, 130].
+    pub radar_rate_hz: f64,
+}
+
+/// A fault injected into a run; times from the start of the run, s; anchors by index from 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fault {
+    /// The anchor does not answer from `from_s` to `to_s`.
+    AnchorOutage {
+        /// Anchor index.
+        anchor: usize,
+        /// Start, s.
+        from_s: f64,
+        /// End, s.
+        to_s: f64,
+    },
+    /// The radar delivers no points from `from_s` to `to_s`.
+    RadarBlind {
+        /// Start, s.
+        from_s: f64,
+        /// End, s.
+        to_s: f64,
+    },
+    /// The IMU biases step by `accel` (m/s², body x/y) and `gyro_dps` (°/s) at `at_s`.
+    ImuBiasStep {
+        /// When, s.
+        at_s: f64,
+        /// Accelerometer bias step (x, y), m/s².
+        accel_mps2: (f64, f64),
+        /// Gyro bias step, °/s.
+        gyro_dps: f64,
+    },
+    /// Ranges to the anchor carry an extra `bias_m` from `from_s` to `to_s` (NLOS).
+    NlosBurst {
+        /// Anchor index.
+        anchor: usize,
+        /// Start, s.
+        from_s: f64,
+        /// End, s.
+        to_s: f64,
+        /// Extra range, m (positive: NLOS lengthens the path).
+        bias_m: f64,
+    },
+}
+
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Fault::AnchorOutage {
+                anchor,
+                from_s,
+                to_s,
+            } => write!(
+                f,
+                "AnchorOutage(anchor: {anchor}, from_s: {from_s}, to_s: {to_s})"
+            ),
+            Fault::RadarBlind { from_s, to_s } => {
+                write!(f, "RadarBlind(from_s: {from_s}, to_s: {to_s})")
+            }
+            Fault::ImuBiasStep {
+                at_s,
+                accel_mps2: (x, y),
+                gyro_dps,
+            } => write!(
+                f,
+                "ImuBiasStep(at_s: {at_s}, accel: ({x}, {y}), gyro_dps: {gyro_dps})"
+            ),
+            Fault::NlosBurst {
+                anchor,
+                from_s,
+                to_s,
+                bias_m,
+            } => write!(
+                f,
+                "NlosBurst(anchor: {anchor}, from_s: {from_s}, to_s: {to_s}, bias_m: {bias_m})"
+            ),
+        }
+    }
+}
+
+/// The pose the controller steers by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControlSource {
+    /// Ground truth (default): the vehicle follows the track exactly as it can.
+    Truth,
+    /// The primary estimator's fused pose: localization error moves the vehicle.
+    Estimate,
+}
+
+impl Scenario {
+    /// Cruise speed, m/s.
+    pub fn speed_mps(&self) -> f64 {
+        self.speed_kmh / 3.6
+    }
+}
+
+/// Loads and validates a scenario file and the world it names.
+pub fn load_scenario(path: &Path) -> Result<Scenario, LoadError> {
+    let text = read_text(path)?;
+    let spec: ScenarioSpec = parse_ron(path, &text)?;
+    validate_scenario(path, spec)
+}
+
+fn fmt_xy((x, y): Xy) -> String {
+    format!("({x}, {y})")
+}
+
+fn point(path: &Path, field: &str, p: Xy) -> Result<Point2<f64>, LoadError> {
+    if p.0.is_finite() && p.1.is_finite() {
+        Ok(Point2::new(p.0, p.1))
+    } else {
+        Err(invalid(
+            path,
+            field,
+            fmt_xy(p),
+            "allowed: finite coordinates, m",
+        ))
+    }
+}
+
+fn validate_track(path: &Path, spec: TrackSpec) -> Result<Track, LoadError> {
+    Ok(match spec {
+        TrackSpec::Straight { from, to } => {
+            let (a, b) = (
+                point(path, "track.from", from)?,
+                point(path, "track.to", to)?,
+            );
+            if (b - a).norm() < 1e-3 {
+                return Err(invalid(
+                    path,
+                    "track.to",
+                    fmt_xy(to),
+                    "allowed: a point at least 1 mm from `from`",
+                ));
+            }
+            Track::Straight { from: a, to: b }
+        }
+        TrackSpec::Race {
+            center,
+            straight,
+            radius,
+        } => Track::Race {
+            center: point(path, "track.center", center)?,
+            straight_m: positive(path, "track.straight", straight)?,
+            radius_m: positive(path, "track.radius", radius)?,
+        },
+        TrackSpec::Path { points, closed } => {
+            let pts = points
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| point(path, &format!("track.points[{i}]"), p))
+                .collect::<Result<Vec<_>, _>>()?;
+            if pts.len() < 2 {
+                return Err(invalid(
+                    path,
+                    "track.points",
+                    format!("{} points", pts.len()),
+                    "allowed: at least 2 points",
+                ));
+            }
+            if let Some(i) = (1..pts.len()).find(|&i| (pts[i] - pts[i - 1]).norm() < 1e-3) {
+                return Err(invalid(
+                    path,
+                    format!("track.points[{i}]"),
+                    fmt_xy(points[i]),
+                    "allowed: a point at least 1 mm from the previous one",
+                ));
+            }
+            Track::Path {
+                points: pts,
+                closed,
+            }
+        }
+    })
+}
+
+fn rate_params(
+    path: &Path,
+    field: &str,
+    spec: &RateSpec,
+    paper: RateParams,
+) -> Result<RateParams, LoadError> {
+    let p = RateParams {
+        min_hz: positive(
+            path,
+            &format!("{field}.min_hz"),
+            spec.min_hz.unwrap_or(paper.min_hz),
+        )?,
+        gamma_hz: positive(
+            path,
+            &format!("{field}.gamma_hz"),
+            spec.gamma_hz.unwrap_or(paper.gamma_hz),
+        )?,
+        max_hz: positive(
+            path,
+            &format!("{field}.max_hz"),
+            spec.max_hz.unwrap_or(paper.max_hz),
+        )?,
+        m: positive(path, &format!("{field}.m"), spec.m.unwrap_or(paper.m))?,
+        c_hz: finite(
+            path,
+            &format!("{field}.c_hz"),
+            spec.c_hz.unwrap_or(paper.c_hz),
+        )?,
+    };
+    if !(p.min_hz < p.gamma_hz && p.gamma_hz < p.max_hz) {
+        return Err(invalid(
+            path,
+            field,
+            format!(
+                "(min_hz: {}, gamma_hz: {}, max_hz: {})",
+                p.min_hz, p.gamma_hz, p.max_hz
+            ),
+            "allowed: min_hz < gamma_hz < max_hz",
+        ));
+    }
+    if p.m > 1.0 || p.c_hz > 0.0 || (p.m == 1.0 && p.c_hz == 0.0) {
+        return Err(invalid(
+            path,
+            field,
+            format!("(m: {}, c_hz: {})", p.m, p.c_hz),
+            "allowed: 0 < m ≤ 1 and c_hz ≤ 0, not both m = 1 and c_hz = 0 (the calm-period \
+             law f ← m·f + c must lower the rate)",
+        ));
+    }
+    Ok(p)
+}
+
+fn validate_asa(path: &Path, spec: &AsaSpec) -> Result<AsaParams, LoadError> {
+    let paper = AsaParams::default();
+    let asa = AsaParams {
+        theta_deg: positive(
+            path,
+            "asa.theta_deg",
+            spec.theta_deg.unwrap_or(paper.theta_deg),
+        )?,
+        near_m: positive(path, "asa.near_m", spec.near_m.unwrap_or(paper.near_m))?,
+        period_s: positive(
+            path,
+            "asa.period_s",
+            spec.period_s.unwrap_or(paper.period_s),
+        )?,
+        uwb: rate_params(path, "asa.uwb", &spec.uwb, paper.uwb)?,
+        radar: rate_params(path, "asa.radar", &spec.radar, paper.radar)?,
+    };
+    part_rate(
+        path,
+        "asa.uwb.max_hz",
+        asa.uwb.max_hz,
+        UWB_MAX_HZ,
+        "DWM1001",
+    )?;
+    part_rate(
+        path,
+        "asa.radar.max_hz",
+        asa.radar.max_hz,
+        RADAR_MAX_HZ,
+        "AWR1843",
+    )?;
+    Ok(asa)
+}
+
+fn part_rate(path: &Path, field: &str, hz: f64, max: f64, part: &str) -> Result<f64, LoadError> {
+    let hz = positive(path, field, hz)?;
+    if hz > max {
+        return Err(invalid(
+            path,
+            field,
+            hz,
+            format!("allowed: at most {max} Hz, the {part}'s maximum rate"),
+        ));
+    }
+    Ok(hz)
+}
+
+fn interval(path: &Path, field: &str, from_s: f64, to_s: f64) -> Result<(), LoadError> {
+    let from_s = finite(path, &format!("{field}.from_s"), from_s)?;
+    let to_s = finite(path, &format!("{field}.to_s"), to_s)?;
+    if from_s < 0.0 || to_s <= from_s {
+        return Err(invalid(
+            path,
+            field,
+            format!("(from_s: {from_s}, to_s: {to_s})"),
+            "allowed: 0 ≤ from_s < to_s, s",
+        ));
+    }
+    Ok(())
+}
+
+fn anchor_index(path: &Path, field: &str, anchor: usize, world: &World) -> Result<(), LoadError> {
+    if anchor >= world.anchors.len() {
+        return Err(invalid(
+            path,
+            field,
+            anchor,
+            format!(
+                "allowed: an anchor index from 0 to {} (world \"{}\")",
+                world.anchors.len() - 1,
+                world.name
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn validate_fault(
+    path: &Path,
+    i: usize,
+    spec: &FaultSpec,
+    world: &World,
+) -> Result<Fault, LoadError> {
+    let field = format!("faults[{i}]");
+    Ok(match *spec {
+        FaultSpec::AnchorOutage {
+            anchor,
+            from_s,
+            to_s,
+        } => {
+            anchor_index(path, &format!("{field}.anchor"), anchor, world)?;
+            interval(path, &field, from_s, to_s)?;
+            Fault::AnchorOutage {
+                anchor,
+                from_s,
+                to_s,
+            }
+        }
+        FaultSpec::RadarBlind { from_s, to_s } => {
+            interval(path, &field, from_s, to_s)?;
+            Fault::RadarBlind { from_s, to_s }
+        }
+        FaultSpec::ImuBiasStep {
+            at_s,
+            accel,
+            gyro_dps,
+        } => {
+            let at_s = finite(path, &format!("{field}.at_s"), at_s)?;
+            if at_s < 0.0 {
+                return Err(invalid(
+                    path,
+                    format!("{field}.at_s"),
+                    at_s,
+                    "allowed: ≥ 0 s",
+                ));
+            }
+            point(path, &format!("{field}.accel"), accel)?;
+            Fault::ImuBiasStep {
+                at_s,
+                accel_mps2: accel,
+                gyro_dps: finite(path, &format!("{field}.gyro_dps"), gyro_dps)?,
+            }
+        }
+        FaultSpec::NlosBurst {
+            anchor,
+            from_s,
+            to_s,
+            bias_m,
+        } => {
+            anchor_index(path, &format!("{field}.anchor"), anchor, world)?;
+            interval(path, &field, from_s, to_s)?;
+            Fault::NlosBurst {
+                anchor,
+                from_s,
+                to_s,
+                bias_m: finite(path, &format!("{field}.bias_m"), bias_m)?,
+            }
+        }
+    })
+}
+
+fn estimator(e: EstimatorSpec) -> EstimatorKind {
+    match e {
+        EstimatorSpec::Feel => EstimatorKind::Feel,
+        EstimatorSpec::ImuUwb => EstimatorKind::ImuUwb,
+        EstimatorSpec::ImuRadar => EstimatorKind::ImuRadar,
+    }
+}
+
+fn load_named_world(path: &Path, written: &str) -> Result<World, LoadError> {
+    let resolved = path
+        .parent()
+        .map_or_else(|| PathBuf::from(written), |dir| dir.join(written));
+    if let Err(source) = std::fs::metadata(&resolved) {
+        return Err(LoadError::WorldNotFound {
+            scenario: path.to_path_buf(),
+            written: written.to_owned(),
+            resolved,
+            source,
+        });
+    }
+    load_world(&resolved)
+}
+
+fn validate_scenario(path: &Path, spec: ScenarioSpec) -> Result<Scenario, LoadError> {
+    let world = load_named_world(path, &spec.world)?;
+    let track = validate_track(path, spec.track)?;
+    let speed_kmh = positive(path, "speed_kmh", spec.speed_kmh)?;
+    if speed_kmh > MAX_SPEED_KMH {
+        return Err(invalid(
+            path,
+            "speed_kmh",
+            speed_kmh,
+            format!("allowed: at most {MAX_SPEED_KMH} km/h, the vehicle's maximum speed"),
+        ));
+    }
+    if spec.laps == 0 || (!track.is_closed() && spec.laps > 1) {
+        return Err(invalid(
+            path,
+            "laps",
+            spec.laps,
+            "allowed: ≥ 1 on a closed track (Race, closed Path), exactly 1 on an open one",
+        ));
+    }
+    if spec.estimators.is_empty() {
+        return Err(invalid(
+            path,
+            "estimators",
+            "[]",
+            "allowed: at least one of Feel, ImuUwb, ImuRadar",
+        ));
+    }
+    if let Some(i) =
+        (1..spec.estimators.len()).find(|&i| spec.estimators[..i].contains(&spec.estimators[i]))
+    {
+        return Err(invalid(
+            path,
+            format!("estimators[{i}]"),
+            format!("{:?}", spec.estimators[i]),
+            "allowed: each estimator once",
+        ));
+    }
+    let asa = spec
+        .asa
+        .as_ref()
+        .map(|a| validate_asa(path, a))
+        .transpose()?;
+    let sensors = SensorSettings {
+        uwb_rate_hz: part_rate(
+            path,
+            "sensors.uwb.rate_hz",
+            spec.sensors.uwb.rate_hz.unwrap_or(UWB_MAX_HZ),
+            UWB_MAX_HZ,
+            "DWM1001",
+        )?,
+        radar_rate_hz: part_rate(
+            path,
+            "sensors.radar.rate_hz",
+            spec.sensors.radar.rate_hz.unwrap_or(RADAR_MAX_HZ),
+            RADAR_MAX_HZ,
+            "AWR1843",
+        )?,
+    };
+    let faults = spec
+        .faults
+        .iter()
+        .enumerate()
+        .map(|(i, f)| validate_fault(path, i, f, &world))
+        .collect::<Result<Vec<_>, _>>()?;
+    if !PHYSICS_RATES_HZ.contains(&spec.physics_hz) {
+        return Err(invalid(
+            path,
+            "physics_hz",
+            spec.physics_hz,
+            format!("allowed: one of {PHYSICS_RATES_HZ:?} Hz (divisors of the 1 kHz IMU rate)"),
+        ));
+    }
+    let calibration_s = finite(path, "calibration_s", spec.calibration_s)?;
+    if calibration_s < 0.0 {
+        return Err(invalid(
+            path,
+            "calibration_s",
+            calibration_s,
+            "allowed: ≥ 0 s",
+        ));
+    }
+    check_track_in_world(path, &track, &world, spec.collisions_expected)?;
+    Ok(Scenario {
+        name: spec.name.unwrap_or_else(|| file_stem(path)),
+        path: path.to_path_buf(),
+        world,
+        track,
+        speed_kmh,
+        laps: spec.laps,
+        seed: spec.seed,
+        estimators: spec.estimators.into_iter().map(estimator).collect(),
+        asa,
+        sensors,
+        faults,
+        control: match spec.control {
+            ControlSpec::Truth => ControlSource::Truth,
+            ControlSpec::Estimate => ControlSource::Estimate,
+        },
+        physics_hz: spec.physics_hz,
+        calibration_s,
+        collisions_expected: spec.collisions_expected,
+    })
+}
+
+/// Every track point inside the room; the vehicle's footprint, swept along the track every
+/// 5 cm, clear of walls and obstacles unless collisions are expected.
+fn check_track_in_world(
+    path: &Path,
+    track: &Track,
+    world: &World,
+    collisions_expected: bool,
+) -> Result<(), LoadError> {
+    let room = format!(
+        "allowed: inside the room of world \"{}\", [0, {}] × [0, {}] m",
+        world.name, world.size_m.0, world.size_m.1
+    );
+    // The room is convex: a track is inside when its lines' ends and its arcs' extreme
+    // points are (for the oval's half circles the circle's four axis points; the one not on
+    // the bend lies inside the oval).
+    let outside = track
+        .pieces()
+        .into_iter()
+        .flat_map(|piece| match piece {
+            Piece::Line { a, b } => [a, b, a, b],
+            Piece::Arc {
+                center, radius_m, ..
+            } => [
+                center + Vector2::new(radius_m, 0.0),
+                center + Vector2::new(0.0, radius_m),
+                center + Vector2::new(0.0, -radius_m),
+                center + Vector2::new(-radius_m, 0.0),
+            ],
+        })
+        .find(|p| !world.contains(*p));
+    if let Some(p) = outside {
+        return Err(invalid(
+            path,
+            "track",
+            format!("the point ({:.3}, {:.3})", p.x, p.y),
+            room,
+        ));
+    }
+    if collisions_expected {
+        return Ok(());
+    }
+    let shapes = world
+        .physics_shapes()
+        .map_err(|e| invalid(path, "world", world.path.display(), format!("{e}")))?;
+    let params = VehicleParams::default();
+    let footprint = SharedShape::cuboid(
+        (params.length_m / 2.0) as f32,
+        (params.width_m / 2.0) as f32,
+    );
+    let geometry = TrackGeometry::new(track);
+    if geometry.length_m() > MAX_LAP_M {
+        return Err(invalid(
+            path,
+            "track",
+            format!("a lap of {:.0} m", geometry.length_m()),
+            format!("allowed: at most {MAX_LAP_M} m a lap"),
+        ));
+    }
+    let n = (geometry.length_m() / FOOTPRINT_CHECK_STEP_M).ceil() as usize;
+    for k in 0..=n {
+        let s = geometry.length_m() * k as f64 / n.max(1) as f64;
+        let (p, heading, _) = geometry.at(s);
+        let centre = p + Vector2::new(heading.cos(), heading.sin()) * params.chassis_offset_m;
+        let pose = Pose::new(to_glam(centre), heading as f32);
+        for (index, shape_pose, shape) in &shapes {
+            let hit = intersection_test(&pose, footprint.as_ref(), shape_pose, shape.as_ref())
+                .is_ok_and(|r| r.intersecting);
+            if hit {
+                let what = index.map_or_else(
+                    || "the outer wall".to_owned(),
+                    |i| {
+                        let o = &world.obstacles[i];
+                        format!("obstacles[{i}] ({}, {:?})", o.shape.kind_name(), o.material)
+                    },
+                );
+                return Err(invalid(
+                    path,
+                    "track",
+                    format!(
+                        "the vehicle's footprint at ({:.2}, {:.2}) m, {s:.2} m along the track, hits {what} of world \"{}\"",
+                        p.x, p.y, world.name
+                    ),
+                    "allowed: a track the vehicle can drive without touching obstacles (or set \
+                     `collisions_expected: true`)",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A short description of a scenario, as `feel check` prints it.
+pub fn scenario_summary(s: &Scenario) -> String {
+    let estimators: Vec<&str> = s.estimators.iter().map(|e| e.name()).collect();
+    let rates = match &s.asa {
+        Some(a) => format!(
+            "ASA on (θ' {}°, d' {} m, T {} s; UWB {}–{} Hz γ {}, radar {}–{} Hz γ {})",
+            a.theta_deg,
+            a.near_m,
+            a.period_s,
+            a.uwb.min_hz,
+            a.uwb.max_hz,
+            a.uwb.gamma_hz,
+            a.radar.min_hz,
+            a.radar.max_hz,
+            a.radar.gamma_hz
+        ),
+        None => format!(
+            "fixed rates: UWB {} Hz, radar {} Hz",
+            s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz
+        ),
+    };
+    let (start, heading) = s.track.start_pose();
+    let length = s.track.length_m() * f64::from(s.laps);
+    let faults: Vec<String> = s.faults.iter().map(ToString::to_string).collect();
+    format!(
+        "scenario \"{}\" in world \"{}\" ({})\n  track {}: {:.2} m over {} lap(s), start ({:.2}, {:.2}) m heading {:.0}°, \
+         {} km/h ≈ {:.1} s of driving after {} s standstill\n  estimators: {}; {}\n  control: {:?}, physics {} Hz, seed {}, faults: {}",
+        s.name,
+        s.world.name,
+        s.world.path.display(),
+        s.track.kind_name(),
+        length,
+        s.laps,
+        start.x,
+        start.y,
+        heading.to_degrees(),
+        s.speed_kmh,
+        length / s.speed_mps(),
+        s.calibration_s,
+        estimators.join(", "),
+        rates,
+        s.control,
+        s.physics_hz,
+        s.seed,
+        if faults.is_empty() {
+            "none".to_owned()
+        } else {
+            faults.join(", ")
+        }
+    )
+}

@@ -1,0 +1,281 @@
+//! Raw file formats: what RON parses into before validation (docs/formats.md, DESIGN.md
+//! "Public interfaces"). Unknown fields are errors; defaults are filled in here, ranges are
+//! checked by [`crate::world`] and [`crate::scenario`].
+
+use serde::Deserialize;
+
+/// A point or a size, metres.
+pub type Xy = (f64, f64);
+
+/// `World(...)`: a room with obstacles and UWB anchors.
+#[derive(Debug, Deserialize)]
+#[serde(rename = "World", deny_unknown_fields)]
+pub struct WorldSpec {
+    /// Short name; default: the file name without `.ron`.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// One line about the world.
+    #[serde(default)]
+    pub description: String,
+    /// Inner size of the room (width, height), m.
+    pub size: Xy,
+    /// Obstacles inside the room.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// UWB anchor positions, m.
+    pub anchors: Vec<Xy>,
+}
+
+/// One obstacle.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// Outline.
+    pub shape: ShapeSpec,
+    /// Reference point in the world: centre of a box or circle, origin of a polygon's
+    /// points, first end of a wall; m.
+    pub at: Xy,
+    /// Rotation about `at`, degrees counter-clockwise (ignored for walls).
+    #[serde(default)]
+    pub angle_deg: f64,
+    /// What the obstacle is made of.
+    pub material: MaterialSpec,
+}
+
+/// Obstacle outlines.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// A rectangle of `size` (width along x, height along y), m, centred on `at`.
+    Box {
+        /// Width and height, m.
+        size: Xy,
+    },
+    /// A disc centred on `at`.
+    Circle {
+        /// Radius, m.
+        radius: f64,
+    },
+    /// A convex polygon, points relative to `at`, m.
+    Polygon {
+        /// Vertices, m.
+        points: Vec<Xy>,
+    },
+    /// A thin wall from `at` to `to` (world coordinates), m.
+    Wall {
+        /// Second end, m.
+        to: Xy,
+    },
+}
+
+/// Material names in files.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[allow(missing_docs)]
+pub enum MaterialSpec {
+    Concrete,
+    Drywall,
+    Wood,
+    Metal,
+    Glass,
+    Plant,
+}
+
+/// `Scenario(...)`: a world, a track and how to drive and sense it.
+#[derive(Debug, Deserialize)]
+#[serde(rename = "Scenario", deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Short name; default: the file name without `.ron`.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// World file, relative to the scenario file.
+    pub world: String,
+    /// The path the vehicle follows.
+    pub track: TrackSpec,
+    /// Cruise speed, km/h (default 1.2, the paper's low speed).
+    #[serde(default = "default_speed_kmh")]
+    pub speed_kmh: f64,
+    /// Laps of a closed track (default 1).
+    #[serde(default = "default_laps")]
+    pub laps: u32,
+    /// Seed of every random draw (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Estimators run side by side; the first is primary (default all three).
+    #[serde(default = "default_estimators")]
+    pub estimators: Vec<EstimatorSpec>,
+    /// Adaptive sensing; `None` keeps the fixed rates of `sensors`.
+    #[serde(default)]
+    pub asa: Option<AsaSpec>,
+    /// Fixed sensor rates.
+    #[serde(default)]
+    pub sensors: SensorsSpec,
+    /// Injected faults.
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+    /// Pose the controller steers by (default `Truth`).
+    #[serde(default)]
+    pub control: ControlSpec,
+    /// Physics rate, Hz (default 1000).
+    #[serde(default = "default_physics_hz")]
+    pub physics_hz: f64,
+    /// Standstill before driving, s (default 1).
+    #[serde(default = "default_calibration_s")]
+    pub calibration_s: f64,
+    /// Whether the track may touch obstacles (default false).
+    #[serde(default)]
+    pub collisions_expected: bool,
+}
+
+fn default_speed_kmh() -> f64 {
+    1.2
+}
+fn default_laps() -> u32 {
+    1
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_estimators() -> Vec<EstimatorSpec> {
+    vec![
+        EstimatorSpec::Feel,
+        EstimatorSpec::ImuUwb,
+        EstimatorSpec::ImuRadar,
+    ]
+}
+fn default_physics_hz() -> f64 {
+    1000.0
+}
+fn default_calibration_s() -> f64 {
+    1.0
+}
+
+/// Track shapes.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum TrackSpec {
+    /// A straight line.
+    Straight {
+        /// Start, m.
+        from: Xy,
+        /// End, m.
+        to: Xy,
+    },
+    /// An oval: two straights along x joined by two half circles, driven counter-clockwise.
+    Race {
+        /// Centre of the oval, m.
+        center: Xy,
+        /// Length of each straight, m.
+        straight: f64,
+        /// Radius of the half circles, m.
+        radius: f64,
+    },
+    /// A polyline.
+    Path {
+        /// Vertices, m.
+        points: Vec<Xy>,
+        /// Whether the last point joins the first.
+        #[serde(default)]
+        closed: bool,
+    },
+}
+
+/// Estimator names in files.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum EstimatorSpec {
+    Feel,
+    ImuUwb,
+    ImuRadar,
+}
+
+/// `asa: Some((...))`; omitted fields take the paper's values (§IV-A).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AsaSpec {
+    /// θ', degrees.
+    pub theta_deg: Option<f64>,
+    /// d', m.
+    pub near_m: Option<f64>,
+    /// T, s.
+    pub period_s: Option<f64>,
+    /// UWB rate law.
+    #[serde(default)]
+    pub uwb: RateSpec,
+    /// Radar rate law.
+    #[serde(default)]
+    pub radar: RateSpec,
+}
+
+/// One sensor's ASA rate law; omitted fields take the paper's values for that sensor.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RateSpec {
+    /// f_min, Hz.
+    pub min_hz: Option<f64>,
+    /// γ, Hz.
+    pub gamma_hz: Option<f64>,
+    /// f_max, Hz.
+    pub max_hz: Option<f64>,
+    /// m (dimensionless).
+    pub m: Option<f64>,
+    /// c, Hz.
+    pub c_hz: Option<f64>,
+}
+
+/// `sensors: (uwb: (rate_hz: ..), radar: (rate_hz: ..))`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorsSpec {
+    /// UWB.
+    #[serde(default)]
+    pub uwb: RateOnly,
+    /// Radar.
+    #[serde(default)]
+    pub radar: RateOnly,
+}
+
+/// `(rate_hz: ..)`; omitted: the part's maximum rate.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RateOnly {
+    /// Rate, Hz.
+    pub rate_hz: Option<f64>,
+}
+
+/// Faults in files.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub enum FaultSpec {
+    AnchorOutage {
+        anchor: usize,
+        from_s: f64,
+        to_s: f64,
+    },
+    RadarBlind {
+        from_s: f64,
+        to_s: f64,
+    },
+    ImuBiasStep {
+        at_s: f64,
+        #[serde(default)]
+        accel: Xy,
+        #[serde(default)]
+        gyro_dps: f64,
+    },
+    NlosBurst {
+        anchor: usize,
+        from_s: f64,
+        to_s: f64,
+        bias_m: f64,
+    },
+}
+
+/// `control: Truth | Estimate`.
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[allow(missing_docs)]
+pub enum ControlSpec {
+    #[default]
+    Truth,
+    Estimate,
+}

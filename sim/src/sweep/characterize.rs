@@ -1,0 +1,537 @@
+//! The paper's Fig. 5 (§IV-B "Trade off between localization error and sensing power"):
+//! RMSE and sensing power against the UWB rate f_u (radar at its maximum) and the radar
+//! rate f_r (UWB at its maximum), at fixed rates, and the threshold rates γ_u and γ_r by the
+//! paper's definition (§III-C): the lowest rate whose RMSE is within 1 cm of the RMSE at the
+//! maximum rate.
+//!
+//! Reading of "within 1 cm" on a measured, slightly noisy curve: γ is the lowest rate f of
+//! the list such that *every* listed rate ≥ f is within the tolerance (a lucky dip at a low
+//! rate does not count); on a monotone curve this is the literal definition.
+//!
+//! Output directory `DIR`: `characterize.csv`, `fig5.png`, `asa.ron` (the ready `asa:` block).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use feel_fusion::{AsaParams, RateParams};
+use serde::Deserialize;
+
+use super::{
+    Checker, Job, Setting, SweepError, asa_ron, primary_rmse, run_jobs, variant, write_file,
+};
+use crate::batch::stats::Stats;
+use crate::error::{parse_ron, read_text};
+use crate::plot::{self, Guide, Mark, Panel, Series};
+use crate::scenario::{RADAR_MAX_HZ, UWB_MAX_HZ};
+use crate::{RunSummary, Scenario};
+
+/// UWB rates of the paper's Fig. 5, Hz: 1 to 10 Hz in 1 Hz steps (§III-C: f_u ∈ [1, 10] Hz).
+pub const PAPER_UWB_HZ: [f64; 10] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0];
+
+/// Radar rates of the paper's Fig. 5, Hz: 1 to 130 Hz, roughly log-spaced (steps of 1.3–2×)
+/// and through the paper's γ_r = 16 Hz and f_r(max) = 130 Hz (§III-C, §IV-B).
+pub const PAPER_RADAR_HZ: [f64; 14] = [
+    1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0, 96.0, 130.0,
+];
+
+/// The paper's tolerance of the threshold rates, m (§III-C: "negligible reduction in
+/// accuracy (< 1 cm)").
+pub const PAPER_TOLERANCE_M: f64 = 0.01;
+
+/// A validated characterization.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CharacterizeSpec {
+    /// Name (default: the file name).
+    pub name: String,
+    /// Scenarios every rate runs (the paper: E2, race track).
+    pub scenarios: Vec<Scenario>,
+    /// Runs per scenario and rate, ≥ 1.
+    pub seeds: u32,
+    /// UWB rates, Hz, ascending, without repeats, ending at [`UWB_MAX_HZ`] (the reference of
+    /// γ_u); radar at [`RADAR_MAX_HZ`].
+    pub uwb_hz: Vec<f64>,
+    /// Radar rates, Hz, ascending, without repeats, ending at [`RADAR_MAX_HZ`] (the reference
+    /// of γ_r); UWB at [`UWB_MAX_HZ`].
+    pub radar_hz: Vec<f64>,
+    /// Largest RMSE increase over the reference still counted as negligible, m.
+    pub tolerance_m: f64,
+}
+
+impl CharacterizeSpec {
+    /// The paper's characterization of `scenarios` with `seeds` runs per rate:
+    /// [`PAPER_UWB_HZ`], [`PAPER_RADAR_HZ`], [`PAPER_TOLERANCE_M`].
+    pub fn paper(name: &str, scenarios: Vec<Scenario>, seeds: u32) -> Self {
+        Self {
+            name: name.to_owned(),
+            scenarios,
+            seeds,
+            uwb_hz: PAPER_UWB_HZ.to_vec(),
+            radar_hz: PAPER_RADAR_HZ.to_vec(),
+            tolerance_m: PAPER_TOLERANCE_M,
+        }
+    }
+}
+
+/// `Characterize(...)` as written.
+#[derive(Debug, Deserialize)]
+#[serde(rename = "Characterize", deny_unknown_fields)]
+struct CharacterizeFile {
+    #[serde(default)]
+    name: Option<String>,
+    scenarios: Vec<String>,
+    #[serde(default = "default_seeds")]
+    seeds: u32,
+    #[serde(default = "default_uwb")]
+    uwb_hz: Vec<f64>,
+    #[serde(default = "default_radar")]
+    radar_hz: Vec<f64>,
+    #[serde(default = "default_tolerance")]
+    tolerance_m: f64,
+}
+
+fn default_seeds() -> u32 {
+    3
+}
+fn default_uwb() -> Vec<f64> {
+    PAPER_UWB_HZ.to_vec()
+}
+fn default_radar() -> Vec<f64> {
+    PAPER_RADAR_HZ.to_vec()
+}
+fn default_tolerance() -> f64 {
+    PAPER_TOLERANCE_M
+}
+
+/// Loads and validates a `Characterize(...)` file and its scenarios.
+pub fn load_characterize(path: &Path) -> Result<CharacterizeSpec, SweepError> {
+    let text = read_text(path).map_err(|e| SweepError::File(Box::new(e)))?;
+    let file: CharacterizeFile =
+        parse_ron(path, &text).map_err(|e| SweepError::File(Box::new(e)))?;
+    let check = Checker { path, text: &text };
+    let scenarios = check.scenarios(&file.scenarios)?;
+    let seeds = check.seeds(file.seeds)?;
+    let sorted = |field: &str, v: &[f64], max: f64, unit: &str| -> Result<Vec<f64>, SweepError> {
+        let mut v = check.rates(field, v, max, unit)?;
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        if v.len() < 2 || v.last() != Some(&max) {
+            return Err(check.invalid(
+                field,
+                format!("{v:?}"),
+                &format!(
+                    "allowed: at least two different rates, the largest {max} Hz (the maximum \
+                     rate: the reference of γ, paper §III-C)"
+                ),
+            ));
+        }
+        Ok(v)
+    };
+    let uwb_hz = sorted("uwb_hz", &file.uwb_hz, UWB_MAX_HZ, "Hz (DWM1001)")?;
+    let radar_hz = sorted("radar_hz", &file.radar_hz, RADAR_MAX_HZ, "Hz (AWR1843)")?;
+    if !(file.tolerance_m.is_finite() && file.tolerance_m > 0.0) {
+        return Err(check.invalid("tolerance_m", file.tolerance_m, "allowed: a number > 0, m"));
+    }
+    Ok(CharacterizeSpec {
+        name: file.name.unwrap_or_else(|| crate::world::file_stem(path)),
+        scenarios,
+        seeds,
+        uwb_hz,
+        radar_hz,
+        tolerance_m: file.tolerance_m,
+    })
+}
+
+/// One rate of a curve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurvePoint {
+    /// The swept sensor's rate, Hz.
+    pub rate_hz: f64,
+    /// RMSE of the primary estimator over scenarios × seeds, m.
+    pub rmse: Stats,
+    /// Mean of the runs' mean sensing power, W.
+    pub sensing_power_w: f64,
+}
+
+/// The characterization's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Characterization {
+    /// RMSE and power against f_u (radar at its maximum), ascending rate.
+    pub uwb: Vec<CurvePoint>,
+    /// RMSE and power against f_r (UWB at its maximum), ascending rate.
+    pub radar: Vec<CurvePoint>,
+    /// γ_u, Hz.
+    pub gamma_u_hz: f64,
+    /// γ_r, Hz.
+    pub gamma_r_hz: f64,
+    /// The tolerance used, m.
+    pub tolerance_m: f64,
+    /// Sensing-power saving of (γ_u, γ_r) against (f_u max, f_r max), 0–1. Sensing power is
+    /// a sum over the sensors, so P(γ_u, γ_r) = P(γ_u, f_r max) + P(f_u max, γ_r) −
+    /// P(f_u max, f_r max), all three measured on the curves.
+    pub saving: f64,
+    /// The setting to paste: the paper's θ', d', T and f_min (5 Hz, 4 Hz) where below γ,
+    /// else the next lower measured rate; γ as found; f_max the curves' largest rates.
+    pub asa: AsaParams,
+    /// Remarks on the derivation (for example γ at the maximum rate: nothing to save).
+    pub notes: Vec<String>,
+}
+
+/// γ by the paper's definition on `curve` = (rate Hz, RMSE m) sorted by ascending rate: the
+/// lowest rate from which on every RMSE is below the RMSE at the largest rate plus
+/// `tolerance`. `None` for an empty curve.
+pub fn threshold_rate(curve: &[(f64, f64)], tolerance: f64) -> Option<f64> {
+    let &(_, reference) = curve.last()?;
+    let mut gamma = None;
+    for &(rate, rmse) in curve.iter().rev() {
+        if rmse - reference < tolerance {
+            gamma = Some(rate);
+        } else {
+            break;
+        }
+    }
+    gamma
+}
+
+/// Runs the characterization with `run` on `threads` threads (0: one per core) and writes
+/// `characterize.csv`, `fig5.png` and `asa.ron` into `out_dir`.
+pub fn characterize<F>(
+    spec: &CharacterizeSpec,
+    out_dir: &Path,
+    threads: usize,
+    run: F,
+) -> Result<Characterization, SweepError>
+where
+    F: Fn(&Scenario) -> Result<RunSummary, String> + Sync,
+{
+    // Distinct settings: the f_u curve at f_r max, the f_r curve at f_u max; (max, max) once.
+    let mut settings: Vec<(f64, f64)> = spec.uwb_hz.iter().map(|&u| (u, RADAR_MAX_HZ)).collect();
+    for &r in &spec.radar_hz {
+        if !settings.contains(&(UWB_MAX_HZ, r)) {
+            settings.push((UWB_MAX_HZ, r));
+        }
+    }
+    let mut jobs = Vec::new();
+    for &(uwb_hz, radar_hz) in &settings {
+        let setting = Setting::Fixed { uwb_hz, radar_hz };
+        for base in &spec.scenarios {
+            for k in 0..spec.seeds {
+                let scenario = variant(base, Some(&setting), k);
+                let what = format!(
+                    "characterization at f_u {uwb_hz} Hz, f_r {radar_hz} Hz, scenario {:?} seed index {k} (seed {})",
+                    base.name, scenario.seed
+                );
+                jobs.push(Job { scenario, what });
+            }
+        }
+    }
+    let summaries = run_jobs(&jobs, threads, &run)?;
+    let per = spec.scenarios.len() * spec.seeds as usize;
+    let mut scored = Vec::with_capacity(settings.len());
+    for (k, setting) in settings.iter().enumerate() {
+        let runs = &summaries[k * per..(k + 1) * per];
+        let rmse: Vec<f64> = runs
+            .iter()
+            .zip(&jobs[k * per..(k + 1) * per])
+            .map(|(s, j)| primary_rmse(s, &j.what))
+            .collect::<Result<_, _>>()?;
+        let power = runs
+            .iter()
+            .map(|s| s.energy.mean_sensing_power_w)
+            .sum::<f64>()
+            / per as f64;
+        let stats = Stats::of(&rmse).ok_or_else(|| SweepError::Run {
+            what: format!("characterization at {setting:?}"),
+            error: "no runs".into(),
+        })?;
+        scored.push((*setting, stats, power));
+    }
+    let curve = |pick: &dyn Fn(&(f64, f64)) -> Option<f64>| -> Vec<CurvePoint> {
+        scored
+            .iter()
+            .filter_map(|(s, rmse, p)| {
+                pick(s).map(|rate_hz| CurvePoint {
+                    rate_hz,
+                    rmse: *rmse,
+                    sensing_power_w: *p,
+                })
+            })
+            .collect()
+    };
+    let mut uwb = curve(&|&(u, r)| (r == RADAR_MAX_HZ && spec.uwb_hz.contains(&u)).then_some(u));
+    let mut radar = curve(&|&(u, r)| (u == UWB_MAX_HZ && spec.radar_hz.contains(&r)).then_some(r));
+    uwb.sort_by(|a, b| a.rate_hz.total_cmp(&b.rate_hz));
+    radar.sort_by(|a, b| a.rate_hz.total_cmp(&b.rate_hz));
+    let result = derive(uwb, radar, spec.tolerance_m);
+    write_outputs(spec, out_dir, &result)?;
+    Ok(result)
+}
+
+/// γ, saving and the ASA setting from the two measured curves.
+fn derive(uwb: Vec<CurvePoint>, radar: Vec<CurvePoint>, tolerance_m: f64) -> Characterization {
+    let (u_max, r_max) = (UWB_MAX_HZ, RADAR_MAX_HZ);
+    let pairs = |c: &[CurvePoint]| {
+        c.iter()
+            .map(|p| (p.rate_hz, p.rmse.mean))
+            .collect::<Vec<_>>()
+    };
+    let gamma_u_hz = threshold_rate(&pairs(&uwb), tolerance_m).unwrap_or(u_max);
+    let gamma_r_hz = threshold_rate(&pairs(&radar), tolerance_m).unwrap_or(r_max);
+    let power_at = |c: &[CurvePoint], rate: f64| {
+        c.iter()
+            .find(|p| p.rate_hz == rate)
+            .map_or(f64::NAN, |p| p.sensing_power_w)
+    };
+    let p_max = power_at(&uwb, u_max);
+    let p_gamma = power_at(&uwb, gamma_u_hz) + power_at(&radar, gamma_r_hz) - p_max;
+    let paper = AsaParams::default();
+    let mut notes = Vec::new();
+    let uwb_rates = rate_params(&uwb, gamma_u_hz, paper.uwb, "UWB", &mut notes);
+    let radar_rates = rate_params(&radar, gamma_r_hz, paper.radar, "radar", &mut notes);
+    Characterization {
+        uwb,
+        radar,
+        gamma_u_hz,
+        gamma_r_hz,
+        tolerance_m,
+        saving: 1.0 - p_gamma / p_max,
+        asa: AsaParams {
+            uwb: uwb_rates,
+            radar: radar_rates,
+            ..paper
+        },
+        notes,
+    }
+}
+
+/// f_min, γ and f_max of one sensor for the `asa:` block (ASA needs f_min < γ < f_max).
+fn rate_params(
+    curve: &[CurvePoint],
+    gamma: f64,
+    paper: RateParams,
+    sensor: &str,
+    notes: &mut Vec<String>,
+) -> RateParams {
+    let rates: Vec<f64> = curve.iter().map(|p| p.rate_hz).collect();
+    let max_hz = rates.last().copied().unwrap_or(paper.max_hz);
+    let below = |f: f64| {
+        rates
+            .iter()
+            .copied()
+            .filter(|&r| r < f)
+            .fold(None, |a: Option<f64>, r| Some(a.map_or(r, |a| a.max(r))))
+    };
+    let mut gamma_hz = gamma;
+    if gamma_hz >= max_hz {
+        gamma_hz = below(max_hz).unwrap_or(max_hz / 2.0);
+        notes.push(format!(
+            "{sensor}: every rate below the maximum {max_hz} Hz loses ≥ the tolerance, so there \
+             is nothing to save without losing accuracy; gamma_hz set to the next lower rate \
+             {gamma_hz} Hz because ASA needs γ < f_max"
+        ));
+    }
+    let min_hz = if paper.min_hz < gamma_hz {
+        paper.min_hz
+    } else {
+        let m = below(gamma_hz).unwrap_or(gamma_hz / 2.0);
+        notes.push(format!(
+            "{sensor}: γ = {gamma_hz} Hz is not above the paper's f_min {} Hz; min_hz set to {m} Hz",
+            paper.min_hz
+        ));
+        m
+    };
+    RateParams {
+        min_hz,
+        gamma_hz,
+        max_hz,
+        ..paper
+    }
+}
+
+impl Characterization {
+    /// The result as text: γ_u, γ_r, the saving, notes and the ready `asa:` block.
+    pub fn text(&self) -> String {
+        let mut out = format!(
+            "// Fig. 5 characterization: γ_u = {} Hz, γ_r = {} Hz (paper: 7 Hz, 16 Hz); RMSE \
+             within {:.1} cm of the maximum-rate RMSE; sensing-power saving at (γ_u, γ_r) {:.1} % \
+             (paper ≈18 %)\n",
+            self.gamma_u_hz,
+            self.gamma_r_hz,
+            self.tolerance_m * 100.0,
+            self.saving * 100.0
+        );
+        for n in &self.notes {
+            let _ = writeln!(out, "// note: {n}");
+        }
+        out.push_str(&asa_ron(&self.asa));
+        out
+    }
+}
+
+fn write_outputs(
+    spec: &CharacterizeSpec,
+    dir: &Path,
+    c: &Characterization,
+) -> Result<PathBuf, SweepError> {
+    let mut csv = String::from(
+        "sensor,rate_hz,uwb_hz,radar_hz,runs,rmse_mean_m,rmse_ci95_m,sensing_power_w_mean\n",
+    );
+    let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
+    for (sensor, curve) in [("uwb", &c.uwb), ("radar", &c.radar)] {
+        for p in curve {
+            let (u, r) = if sensor == "uwb" {
+                (p.rate_hz, RADAR_MAX_HZ)
+            } else {
+                (UWB_MAX_HZ, p.rate_hz)
+            };
+            let _ = writeln!(
+                csv,
+                "{sensor},{},{u},{r},{},{},{},{}",
+                p.rate_hz,
+                p.rmse.n,
+                p.rmse.mean,
+                opt(p.rmse.ci95_half_width),
+                p.sensing_power_w
+            );
+        }
+    }
+    write_file(dir, "characterize.csv", csv.as_bytes())?;
+    write_file(dir, "asa.ron", c.text().as_bytes())?;
+    let names: Vec<&str> = spec.scenarios.iter().map(|s| s.name.as_str()).collect();
+    let panels = fig5_panels(c);
+    let path = dir.join("fig5.png");
+    plot::panels_png(
+        &path,
+        &format!(
+            "Fig. 5 — error and sensing power vs rate ({}, {} seed(s) per rate); saving at (γ_u, γ_r): {:.1} % (paper ≈18 %)",
+            names.join(", "),
+            spec.seeds,
+            c.saving * 100.0
+        ),
+        2,
+        &panels,
+        (1500, 1000),
+    )?;
+    Ok(path)
+}
+
+/// Paper §II-A: sensing power at the maximum rates, IMU 12.89 mW + UWB 0.67 W + radar 1.92 W.
+const PAPER_SENSING_MAX_W: f64 = 0.012_89 + 0.67 + 1.92;
+
+fn fig5_panels(c: &Characterization) -> Vec<Panel> {
+    let err = |curve: &[CurvePoint]| {
+        curve
+            .iter()
+            .map(|p| (p.rate_hz, p.rmse.mean * 100.0))
+            .collect()
+    };
+    let pow = |curve: &[CurvePoint]| {
+        curve
+            .iter()
+            .map(|p| (p.rate_hz, p.sensing_power_w))
+            .collect()
+    };
+    let gammas = |ours: f64, paper: f64, sym: &str| {
+        vec![
+            Guide {
+                label: format!("simulated {sym} = {ours} Hz"),
+                at: ours,
+                color: plot::color(3),
+                dashed: false,
+            },
+            Guide {
+                label: format!("paper {sym} = {paper} Hz"),
+                at: paper,
+                color: plot::PAPER_COLOR,
+                dashed: true,
+            },
+        ]
+    };
+    let tolerance = |curve: &[CurvePoint]| {
+        curve.last().map(|p| Guide {
+            label: format!("max-rate RMSE + {:.0} cm", c.tolerance_m * 100.0),
+            at: (p.rmse.mean + c.tolerance_m) * 100.0,
+            color: plot::color(6),
+            dashed: true,
+        })
+    };
+    let paper_power = vec![Guide {
+        label: format!("paper: {PAPER_SENSING_MAX_W:.2} W at (10, 130) Hz"),
+        at: PAPER_SENSING_MAX_W,
+        color: plot::PAPER_COLOR,
+        dashed: true,
+    }];
+    let power_range = |curve: &[CurvePoint]| {
+        let lo = curve
+            .iter()
+            .map(|p| p.sensing_power_w)
+            .fold(f64::INFINITY, f64::min);
+        let hi = curve
+            .iter()
+            .map(|p| p.sensing_power_w)
+            .fold(PAPER_SENSING_MAX_W, f64::max);
+        let pad = 0.25 * (hi - lo).max(0.05);
+        Some(((lo - pad).max(0.0), hi + pad))
+    };
+    vec![
+        Panel {
+            title: "RMSE vs UWB rate f_u (radar at 130 Hz)".into(),
+            x_label: "UWB rate f_u (Hz)".into(),
+            y_label: "RMSE (cm)".into(),
+            series: vec![Series {
+                label: "simulated RMSE".into(),
+                points: err(&c.uwb),
+                color: 0,
+                mark: Mark::LinePoints,
+            }],
+            vlines: gammas(c.gamma_u_hz, 7.0, "γ_u"),
+            hlines: tolerance(&c.uwb).into_iter().collect(),
+            ..Panel::default()
+        },
+        Panel {
+            title: "RMSE vs radar rate f_r (UWB at 10 Hz), log scale".into(),
+            x_label: "radar frame rate f_r (Hz, log scale)".into(),
+            y_label: "RMSE (cm)".into(),
+            x_log: true,
+            x_range: Some((0.9, 150.0)),
+            series: vec![Series {
+                label: "simulated RMSE".into(),
+                points: err(&c.radar),
+                color: 0,
+                mark: Mark::LinePoints,
+            }],
+            vlines: gammas(c.gamma_r_hz, 16.0, "γ_r"),
+            hlines: tolerance(&c.radar).into_iter().collect(),
+            ..Panel::default()
+        },
+        Panel {
+            title: "Sensing power vs f_u (linear in f_u)".into(),
+            x_label: "UWB rate f_u (Hz)".into(),
+            y_label: "mean sensing power (W)".into(),
+            y_range: power_range(&c.uwb),
+            series: vec![Series {
+                label: "simulated sensing power".into(),
+                points: pow(&c.uwb),
+                color: 1,
+                mark: Mark::LinePoints,
+            }],
+            hlines: paper_power.clone(),
+            ..Panel::default()
+        },
+        Panel {
+            title: "Sensing power vs f_r (linear in log f_r)".into(),
+            x_label: "radar frame rate f_r (Hz, log scale)".into(),
+            y_label: "mean sensing power (W)".into(),
+            x_log: true,
+            x_range: Some((0.9, 150.0)),
+            y_range: power_range(&c.radar),
+            series: vec![Series {
+                label: "simulated sensing power".into(),
+                points: pow(&c.radar),
+                color: 1,
+                mark: Mark::LinePoints,
+            }],
+            hlines: paper_power,
+            ..Panel::default()
+        },
+    ]
+}

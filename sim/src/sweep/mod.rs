@@ -1,0 +1,934 @@
+//! ASA tuning sweeps (`feel sweep SWEEP.ron`, docs/tuning.md): every point of a grid over the
+//! ASA parameters and/or over fixed sensor rates is run on the same scenarios and seeds, and
+//! scored by the mean RMSE of the primary estimator and the mean sensing energy; the Pareto
+//! front of the two and the cheapest setting within an accuracy budget follow.
+//!
+//! Output directory `DIR`: `points.csv` (every grid point), `pareto.csv` (the non-dominated
+//! points), `pareto.png`, `recommended.ron` (the recommended setting as a ready `asa:` block).
+//!
+//! Seeds are paired: run k of a scenario uses [`job_seed`]`(scenario name, k)` at every grid
+//! point — the seeds `feel batch` gives it — so two points differ only by their setting.
+//! The paper's Fig. 5 characterization is in [`characterize`].
+
+pub mod characterize;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use feel_fusion::{AsaParams, RateParams};
+use rayon::prelude::*;
+use serde::Deserialize;
+
+use crate::batch::job_seed;
+use crate::batch::stats::Stats;
+use crate::error::{LoadError, parse_ron, read_text};
+use crate::plot::{self, Guide, Mark, Panel, PlotError, Series};
+use crate::scenario::{RADAR_MAX_HZ, UWB_MAX_HZ};
+use crate::{RunSummary, Scenario, SensorSettings, load_scenario};
+
+pub use characterize::{
+    Characterization, CharacterizeSpec, CurvePoint, characterize, load_characterize, threshold_rate,
+};
+
+/// Why a sweep could not be loaded, run or written. Every variant names the file or the run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The sweep file could not be read or parsed (file:line:column and the parser's message,
+    /// which names an unknown field and lists the allowed ones).
+    #[error(transparent)]
+    File(Box<LoadError>),
+    /// A scenario the sweep names could not be loaded.
+    #[error("{}: field `{field}`: {source}", sweep.display())]
+    Scenario {
+        /// The sweep file.
+        sweep: PathBuf,
+        /// `scenarios[i]`.
+        field: String,
+        /// The scenario loader's error (names the scenario file).
+        source: Box<LoadError>,
+    },
+    /// A value parsed but is out of range.
+    #[error("{}{}: field `{field}`: value {value}: {allowed}", path.display(), line.map_or_else(String::new, |l| format!(":{l}")))]
+    Invalid {
+        /// The sweep file.
+        path: PathBuf,
+        /// Line of the field in the file, 1-based, where it could be found.
+        line: Option<usize>,
+        /// Field path, e.g. `asa.radar.gamma_hz[2]`.
+        field: String,
+        /// The bad value.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// A run failed or returned an unusable summary.
+    #[error("{what}: {error}")]
+    Run {
+        /// Which run: grid point, scenario, seed index and seed.
+        what: String,
+        /// The run's error.
+        error: String,
+    },
+    /// An output file could not be written.
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        /// The file or directory.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// The thread pool could not be started.
+    #[error("cannot start {threads} worker threads: {reason}")]
+    ThreadPool {
+        /// Threads asked for.
+        threads: usize,
+        /// The system's reason.
+        reason: String,
+    },
+}
+
+/// One setting of the sensors: ASA with parameters, or fixed rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Setting {
+    /// ASA on with these parameters; the run starts at the maximum rates (paper §III-C).
+    Asa(AsaParams),
+    /// ASA off, fixed rates.
+    Fixed {
+        /// UWB rate, Hz.
+        uwb_hz: f64,
+        /// Radar frame rate, Hz.
+        radar_hz: f64,
+    },
+}
+
+impl Setting {
+    /// Puts the setting into `scenario` (its `asa` and `sensors`).
+    pub fn apply(&self, scenario: &mut Scenario) {
+        match *self {
+            Setting::Asa(p) => {
+                scenario.asa = Some(p);
+                scenario.sensors = SensorSettings {
+                    uwb_rate_hz: p.uwb.max_hz,
+                    radar_rate_hz: p.radar.max_hz,
+                };
+            }
+            Setting::Fixed { uwb_hz, radar_hz } => {
+                scenario.asa = None;
+                scenario.sensors = SensorSettings {
+                    uwb_rate_hz: uwb_hz,
+                    radar_rate_hz: radar_hz,
+                };
+            }
+        }
+    }
+
+    /// The setting as scenario-file RON, ready to paste into a `Scenario(...)`: an `asa:`
+    /// block, or `asa: None` with the fixed `sensors:` rates.
+    pub fn ron_block(&self) -> String {
+        match self {
+            Setting::Asa(p) => asa_ron(p),
+            Setting::Fixed { uwb_hz, radar_hz } => format!(
+                "asa: None,\nsensors: (uwb: (rate_hz: {uwb_hz:?}), radar: (rate_hz: {radar_hz:?})),\n"
+            ),
+        }
+    }
+
+    /// `asa` or `fixed`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Setting::Asa(_) => "asa",
+            Setting::Fixed { .. } => "fixed",
+        }
+    }
+}
+
+/// `asa: Some((...)),` for a scenario file (floats always with a decimal point).
+pub(crate) fn asa_ron(p: &AsaParams) -> String {
+    let rate = |r: &RateParams| {
+        format!(
+            "(min_hz: {:?}, gamma_hz: {:?}, max_hz: {:?})",
+            r.min_hz, r.gamma_hz, r.max_hz
+        )
+    };
+    let default = AsaParams::default();
+    // The calm-period law is written only where it differs from the paper's.
+    let law = |r: &RateParams, d: &RateParams| {
+        if r.m == d.m && r.c_hz == d.c_hz {
+            String::new()
+        } else {
+            format!(" // m: {:?}, c_hz: {:?}", r.m, r.c_hz)
+        }
+    };
+    format!(
+        "asa: Some((\n    theta_deg: {:?},\n    near_m: {:?},\n    period_s: {:?},\n    uwb: {},{}\n    radar: {},{}\n)),\n",
+        p.theta_deg,
+        p.near_m,
+        p.period_s,
+        rate(&p.uwb),
+        law(&p.uwb, &default.uwb),
+        rate(&p.radar),
+        law(&p.radar, &default.radar),
+    )
+}
+
+/// A validated sweep file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSpec {
+    /// Name (default: the file name).
+    pub name: String,
+    /// The sweep file.
+    pub path: PathBuf,
+    /// The scenarios every point runs, loaded (names unique).
+    pub scenarios: Vec<Scenario>,
+    /// Runs per scenario and point, ≥ 1.
+    pub seeds: u32,
+    /// The grid: the ASA points (in file order of the axes, last axis fastest), then the
+    /// fixed-rate points (UWB slower, radar faster).
+    pub points: Vec<Setting>,
+    /// ASA combinations left out because they break 0 < f_min < γ < f_max.
+    pub skipped: usize,
+    /// Accuracy budget: the recommendation is the cheapest point with mean RMSE ≤ this, m.
+    pub budget_rmse_m: f64,
+}
+
+/// `Sweep(...)` as written.
+#[derive(Debug, Deserialize)]
+#[serde(rename = "Sweep", deny_unknown_fields)]
+struct SweepFile {
+    #[serde(default)]
+    name: Option<String>,
+    scenarios: Vec<String>,
+    #[serde(default = "default_seeds")]
+    seeds: u32,
+    #[serde(default)]
+    asa: Option<AsaGrid>,
+    #[serde(default)]
+    fixed: Option<FixedGrid>,
+    budget: Budget,
+}
+
+/// Runs per scenario and point when the file does not say.
+fn default_seeds() -> u32 {
+    3
+}
+
+/// The ASA axes; an axis left out holds the paper's value (DESIGN.md, §IV-A/B).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AsaGrid {
+    #[serde(default)]
+    theta_deg: Option<Vec<f64>>,
+    #[serde(default)]
+    near_m: Option<Vec<f64>>,
+    #[serde(default)]
+    period_s: Option<Vec<f64>>,
+    #[serde(default)]
+    uwb: RateGrid,
+    #[serde(default)]
+    radar: RateGrid,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RateGrid {
+    #[serde(default)]
+    min_hz: Option<Vec<f64>>,
+    #[serde(default)]
+    gamma_hz: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FixedGrid {
+    #[serde(default)]
+    uwb_hz: Option<Vec<f64>>,
+    #[serde(default)]
+    radar_hz: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Budget {
+    rmse_m: f64,
+}
+
+/// Helpers that check values of one file and name it, with the field's line, in errors.
+pub(crate) struct Checker<'a> {
+    pub(crate) path: &'a Path,
+    pub(crate) text: &'a str,
+}
+
+impl Checker<'_> {
+    pub(crate) fn invalid(
+        &self,
+        field: &str,
+        value: impl std::fmt::Display,
+        allowed: &str,
+    ) -> SweepError {
+        SweepError::Invalid {
+            path: self.path.to_path_buf(),
+            line: field_line(self.text, field),
+            field: field.to_owned(),
+            value: value.to_string(),
+            allowed: allowed.to_owned(),
+        }
+    }
+
+    /// Each value finite and in (0, `max`]; at least one value.
+    pub(crate) fn rates(
+        &self,
+        field: &str,
+        values: &[f64],
+        max: f64,
+        unit: &str,
+    ) -> Result<Vec<f64>, SweepError> {
+        if values.is_empty() {
+            return Err(self.invalid(field, "[]", "allowed: at least one value"));
+        }
+        for (i, &v) in values.iter().enumerate() {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(self.invalid(
+                    &format!("{field}[{i}]"),
+                    v,
+                    &format!("allowed: a number > 0 and ≤ {max} {unit}"),
+                ));
+            }
+        }
+        Ok(values.to_vec())
+    }
+
+    /// Loads the scenarios (paths relative to the file); names must be unique.
+    pub(crate) fn scenarios(&self, written: &[String]) -> Result<Vec<Scenario>, SweepError> {
+        if written.is_empty() {
+            return Err(self.invalid("scenarios", "[]", "allowed: at least one scenario file"));
+        }
+        let dir = self.path.parent().unwrap_or_else(|| Path::new(""));
+        let mut out: Vec<Scenario> = Vec::with_capacity(written.len());
+        for (i, w) in written.iter().enumerate() {
+            let s = load_scenario(&dir.join(w)).map_err(|source| SweepError::Scenario {
+                sweep: self.path.to_path_buf(),
+                field: format!("scenarios[{i}]"),
+                source: Box::new(source),
+            })?;
+            if out.iter().any(|o| o.name == s.name) {
+                return Err(self.invalid(
+                    &format!("scenarios[{i}]"),
+                    format!("{w:?} (name {:?})", s.name),
+                    "allowed: scenarios with different names (seeds derive from the name)",
+                ));
+            }
+            out.push(s);
+        }
+        Ok(out)
+    }
+
+    pub(crate) fn seeds(&self, seeds: u32) -> Result<u32, SweepError> {
+        if seeds == 0 {
+            return Err(self.invalid("seeds", 0, "allowed: at least 1 run per scenario"));
+        }
+        Ok(seeds)
+    }
+}
+
+/// The 1-based line of `field` (`a.b.c[i]`) in RON `text`: each key found after the previous
+/// one as `key:` outside `//` comments. `None` if a key is not found.
+fn field_line(text: &str, field: &str) -> Option<usize> {
+    let mut from = 0;
+    let mut at = None;
+    for key in field.split('.') {
+        let key = key.split('[').next().unwrap_or(key);
+        let mut search = from;
+        loop {
+            let found = search + text.get(search..)?.find(key)?;
+            let end = found + key.len();
+            let before = text[..found].chars().next_back();
+            let word_start = before.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
+            let line_start = text[..found].rfind('\n').map_or(0, |i| i + 1);
+            let commented = text[line_start..found].contains("//");
+            let colon = text[end..].trim_start().starts_with(':');
+            if word_start && colon && !commented {
+                from = end;
+                at = Some(found);
+                break;
+            }
+            search = end;
+        }
+    }
+    at.map(|i| text[..i].matches('\n').count() + 1)
+}
+
+/// Loads and validates a sweep file and the scenarios it names.
+pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
+    let text = read_text(path).map_err(|e| SweepError::File(Box::new(e)))?;
+    if crate::error::first_identifier(&text).as_deref() == Some("Characterize") {
+        return Err(SweepError::Invalid {
+            path: path.to_path_buf(),
+            line: Some(1),
+            field: "Characterize".into(),
+            value: "a characterization file".into(),
+            allowed: "allowed here: a `Sweep(...)` file; run a `Characterize(...)` file with \
+                      `feel sweep --characterize FILE`"
+                .into(),
+        });
+    }
+    let file: SweepFile = parse_ron(path, &text).map_err(|e| SweepError::File(Box::new(e)))?;
+    let check = Checker { path, text: &text };
+    let scenarios = check.scenarios(&file.scenarios)?;
+    let seeds = check.seeds(file.seeds)?;
+    if !(file.budget.rmse_m.is_finite() && file.budget.rmse_m > 0.0) {
+        return Err(check.invalid(
+            "budget.rmse_m",
+            file.budget.rmse_m,
+            "allowed: a number > 0, m",
+        ));
+    }
+    let (mut points, skipped) = match &file.asa {
+        Some(grid) => asa_points(&check, grid)?,
+        None => (Vec::new(), 0),
+    };
+    if let Some(fixed) = &file.fixed {
+        let uwb = check.rates(
+            "fixed.uwb_hz",
+            fixed.uwb_hz.as_deref().unwrap_or(&[UWB_MAX_HZ]),
+            UWB_MAX_HZ,
+            "Hz (DWM1001)",
+        )?;
+        let radar = check.rates(
+            "fixed.radar_hz",
+            fixed.radar_hz.as_deref().unwrap_or(&[RADAR_MAX_HZ]),
+            RADAR_MAX_HZ,
+            "Hz (AWR1843)",
+        )?;
+        for &uwb_hz in &uwb {
+            for &radar_hz in &radar {
+                points.push(Setting::Fixed { uwb_hz, radar_hz });
+            }
+        }
+    }
+    if file.asa.is_none() && file.fixed.is_none() {
+        return Err(check.invalid(
+            "asa",
+            "missing",
+            "allowed: an `asa: (...)` grid, a `fixed: (...)` grid, or both",
+        ));
+    }
+    if points.is_empty() {
+        return Err(check.invalid(
+            "asa",
+            format!("{skipped} combinations, none with f_min < γ < f_max"),
+            "allowed: at least one combination with min_hz < gamma_hz < max_hz per sensor",
+        ));
+    }
+    Ok(SweepSpec {
+        name: file.name.unwrap_or_else(|| crate::world::file_stem(path)),
+        path: path.to_path_buf(),
+        scenarios,
+        seeds,
+        points,
+        skipped,
+        budget_rmse_m: file.budget.rmse_m,
+    })
+}
+
+/// The ASA grid points (cartesian product of the axes) and how many combinations broke the
+/// rate order and were left out.
+fn asa_points(check: &Checker<'_>, grid: &AsaGrid) -> Result<(Vec<Setting>, usize), SweepError> {
+    let paper = AsaParams::default();
+    let axis = |field: &str, values: &Option<Vec<f64>>, paper: f64, max: f64, unit: &str| {
+        values
+            .as_deref()
+            .map_or(Ok(vec![paper]), |v| check.rates(field, v, max, unit))
+    };
+    let theta = axis(
+        "asa.theta_deg",
+        &grid.theta_deg,
+        paper.theta_deg,
+        180.0,
+        "°",
+    )?;
+    let near = axis("asa.near_m", &grid.near_m, paper.near_m, f64::MAX, "m")?;
+    let period = axis(
+        "asa.period_s",
+        &grid.period_s,
+        paper.period_s,
+        f64::MAX,
+        "s",
+    )?;
+    let u_min = axis(
+        "asa.uwb.min_hz",
+        &grid.uwb.min_hz,
+        paper.uwb.min_hz,
+        UWB_MAX_HZ,
+        "Hz",
+    )?;
+    let u_gamma = axis(
+        "asa.uwb.gamma_hz",
+        &grid.uwb.gamma_hz,
+        paper.uwb.gamma_hz,
+        UWB_MAX_HZ,
+        "Hz",
+    )?;
+    let r_min = axis(
+        "asa.radar.min_hz",
+        &grid.radar.min_hz,
+        paper.radar.min_hz,
+        RADAR_MAX_HZ,
+        "Hz",
+    )?;
+    let r_gamma = axis(
+        "asa.radar.gamma_hz",
+        &grid.radar.gamma_hz,
+        paper.radar.gamma_hz,
+        RADAR_MAX_HZ,
+        "Hz",
+    )?;
+    let mut points = Vec::new();
+    let mut skipped = 0;
+    for &theta_deg in &theta {
+        for &near_m in &near {
+            for &period_s in &period {
+                for &um in &u_min {
+                    for &ug in &u_gamma {
+                        for &rm in &r_min {
+                            for &rg in &r_gamma {
+                                let p = AsaParams {
+                                    theta_deg,
+                                    near_m,
+                                    period_s,
+                                    uwb: RateParams {
+                                        min_hz: um,
+                                        gamma_hz: ug,
+                                        ..paper.uwb
+                                    },
+                                    radar: RateParams {
+                                        min_hz: rm,
+                                        gamma_hz: rg,
+                                        ..paper.radar
+                                    },
+                                };
+                                if p.validate().is_ok() {
+                                    points.push(Setting::Asa(p));
+                                } else {
+                                    skipped += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok((points, skipped))
+}
+
+/// One run to do: a scenario variant and how to name it in errors.
+pub(crate) struct Job {
+    pub(crate) scenario: Scenario,
+    pub(crate) what: String,
+}
+
+/// Scenario `base` with `setting` applied and the seed of run `seed_index`
+/// ([`job_seed`] of the scenario name and the index).
+pub(crate) fn variant(base: &Scenario, setting: Option<&Setting>, seed_index: u32) -> Scenario {
+    let mut s = base.clone();
+    if let Some(setting) = setting {
+        setting.apply(&mut s);
+    }
+    s.seed = job_seed(&base.name, seed_index);
+    s
+}
+
+/// Runs every job with `run` on a pool of `threads` threads (0: one per core); results in
+/// job order, so they do not depend on the thread count. The first failure is the error.
+pub(crate) fn run_jobs<T, F>(jobs: &[Job], threads: usize, run: &F) -> Result<Vec<T>, SweepError>
+where
+    T: Send,
+    F: Fn(&Scenario) -> Result<T, String> + Sync,
+{
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::ThreadPool {
+            threads,
+            reason: e.to_string(),
+        })?;
+    pool.install(|| {
+        jobs.par_iter()
+            .map(|job| {
+                run(&job.scenario).map_err(|error| SweepError::Run {
+                    what: job.what.clone(),
+                    error,
+                })
+            })
+            .collect()
+    })
+}
+
+/// RMSE of the primary (first) estimator of a run, m, checked to be a finite number.
+pub(crate) fn primary_rmse(summary: &RunSummary, what: &str) -> Result<f64, SweepError> {
+    match summary.estimators.first() {
+        Some(e) if e.rmse_m.is_finite() => Ok(e.rmse_m),
+        Some(e) => Err(SweepError::Run {
+            what: what.to_owned(),
+            error: format!("the run's RMSE is {}", e.rmse_m),
+        }),
+        None => Err(SweepError::Run {
+            what: what.to_owned(),
+            error: "the run summary has no estimator".into(),
+        }),
+    }
+}
+
+/// A grid point's score.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointResult {
+    /// The setting.
+    pub setting: Setting,
+    /// RMSE of the primary estimator over scenarios × seeds, m.
+    pub rmse: Stats,
+    /// Mean sensing energy of a run, J.
+    pub sensing_j: f64,
+    /// Mean of the runs' mean sensing power, W.
+    pub sensing_power_w: f64,
+    /// Mean sensing saving against the same runs at maximum rates (0–1).
+    pub sensing_saving: f64,
+    /// Whether the point is on the Pareto front.
+    pub pareto: bool,
+}
+
+/// What a sweep found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepReport {
+    /// Every grid point, in grid order.
+    pub points: Vec<PointResult>,
+    /// Indices of the Pareto front, by increasing energy.
+    pub front: Vec<usize>,
+    /// Index of the recommended point: the lowest mean sensing energy with mean RMSE within
+    /// the budget; `None` if no point meets it.
+    pub recommended: Option<usize>,
+    /// The budget, m.
+    pub budget_rmse_m: f64,
+}
+
+impl SweepReport {
+    /// The recommendation as text for the terminal: the setting as a ready RON block, or
+    /// why there is none.
+    pub fn recommendation(&self) -> String {
+        if let Some(i) = self.recommended {
+            let p = &self.points[i];
+            format!(
+                "// Recommended (point {i}): mean RMSE {:.2} cm ≤ budget {:.2} cm at {:.2} J \
+                 sensing energy ({:.3} W, saving {:.1} % against maximum rates)\n{}",
+                p.rmse.mean * 100.0,
+                self.budget_rmse_m * 100.0,
+                p.sensing_j,
+                p.sensing_power_w,
+                p.sensing_saving * 100.0,
+                p.setting.ron_block()
+            )
+        } else {
+            let best = self
+                .points
+                .iter()
+                .map(|p| p.rmse.mean)
+                .fold(f64::INFINITY, f64::min);
+            format!(
+                "// No grid point meets the budget of {:.2} cm mean RMSE (best: {:.2} cm): \
+                 raise the budget or widen the grid.\n",
+                self.budget_rmse_m * 100.0,
+                best * 100.0
+            )
+        }
+    }
+}
+
+/// Indices of the non-dominated points of `points` = (cost, error) pairs, both minimised:
+/// no other point is at most as costly and at most as wrong and better in one of the two.
+/// Points with a non-finite coordinate are never on the front. Sorted by (cost, error, index).
+///
+/// Method: sort by cost; walk groups of equal cost, keeping a group's lowest-error points if
+/// their error is below every cheaper group's. O(n log n).
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].0.is_finite() && points[i].1.is_finite())
+        .collect();
+    order.sort_by(|&a, &b| {
+        points[a]
+            .0
+            .total_cmp(&points[b].0)
+            .then(points[a].1.total_cmp(&points[b].1))
+            .then(a.cmp(&b))
+    });
+    let mut front = Vec::new();
+    let mut best_cheaper = f64::INFINITY;
+    let mut k = 0;
+    while k < order.len() {
+        let cost = points[order[k]].0;
+        let group_end = order[k..]
+            .iter()
+            .position(|&i| points[i].0 != cost)
+            .map_or(order.len(), |n| k + n);
+        let lowest = points[order[k]].1;
+        if lowest < best_cheaper {
+            front.extend(
+                order[k..group_end]
+                    .iter()
+                    .filter(|&&i| points[i].1 == lowest),
+            );
+            best_cheaper = lowest;
+        }
+        k = group_end;
+    }
+    front
+}
+
+/// Index of the cheapest point of `points` = (cost, error) with error ≤ `budget`; ties go
+/// to the lower error, then the lower index. `None` if no point meets the budget.
+pub fn recommend(points: &[(f64, f64)], budget: f64) -> Option<usize> {
+    (0..points.len())
+        .filter(|&i| points[i].0.is_finite() && points[i].1 <= budget)
+        .min_by(|&a, &b| {
+            points[a]
+                .0
+                .total_cmp(&points[b].0)
+                .then(points[a].1.total_cmp(&points[b].1))
+                .then(a.cmp(&b))
+        })
+}
+
+/// Runs the sweep: every grid point × scenario × seed with `run` on `threads` threads
+/// (0: one per core), then writes `points.csv`, `pareto.csv`, `pareto.png` and
+/// `recommended.ron` into `out_dir` (created if missing).
+pub fn run_sweep<F>(
+    spec: &SweepSpec,
+    out_dir: &Path,
+    threads: usize,
+    run: F,
+) -> Result<SweepReport, SweepError>
+where
+    F: Fn(&Scenario) -> Result<RunSummary, String> + Sync,
+{
+    let mut jobs = Vec::new();
+    for (p, setting) in spec.points.iter().enumerate() {
+        for base in &spec.scenarios {
+            for k in 0..spec.seeds {
+                let scenario = variant(base, Some(setting), k);
+                let what = format!(
+                    "grid point {p} ({}), scenario {:?} seed index {k} (seed {})",
+                    setting.kind(),
+                    base.name,
+                    scenario.seed
+                );
+                jobs.push(Job { scenario, what });
+            }
+        }
+    }
+    let summaries = run_jobs(&jobs, threads, &run)?;
+    let per_point = spec.scenarios.len() * spec.seeds as usize;
+    let mut points = Vec::with_capacity(spec.points.len());
+    for (p, setting) in spec.points.iter().enumerate() {
+        let runs = &summaries[p * per_point..(p + 1) * per_point];
+        let jobs = &jobs[p * per_point..(p + 1) * per_point];
+        let rmse: Vec<f64> = runs
+            .iter()
+            .zip(jobs)
+            .map(|(s, j)| primary_rmse(s, &j.what))
+            .collect::<Result<_, _>>()?;
+        let mean = |f: fn(&RunSummary) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
+        points.push(PointResult {
+            setting: *setting,
+            rmse: Stats::of(&rmse).ok_or_else(|| SweepError::Run {
+                what: format!("grid point {p}"),
+                error: "no runs".into(),
+            })?,
+            sensing_j: mean(|s| s.energy.sensing_j),
+            sensing_power_w: mean(|s| s.energy.mean_sensing_power_w),
+            sensing_saving: mean(|s| s.energy.sensing_saving),
+            pareto: false,
+        });
+    }
+    let scores: Vec<(f64, f64)> = points.iter().map(|p| (p.sensing_j, p.rmse.mean)).collect();
+    let front = pareto_front(&scores);
+    for &i in &front {
+        points[i].pareto = true;
+    }
+    let report = SweepReport {
+        recommended: recommend(&scores, spec.budget_rmse_m),
+        points,
+        front,
+        budget_rmse_m: spec.budget_rmse_m,
+    };
+    write_outputs(spec, out_dir, &report)?;
+    Ok(report)
+}
+
+/// Creates `dir` and writes `name` into it.
+pub(crate) fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, SweepError> {
+    std::fs::create_dir_all(dir).map_err(|source| SweepError::Write {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).map_err(|source| SweepError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
+/// Header of `points.csv` and `pareto.csv`.
+const POINTS_HEADER: &str = "point,kind,theta_deg,near_m,period_s,uwb_min_hz,uwb_gamma_hz,uwb_max_hz,radar_min_hz,radar_gamma_hz,radar_max_hz,uwb_hz,radar_hz,runs,rmse_mean_m,rmse_ci95_m,sensing_j_mean,sensing_power_w_mean,sensing_saving_mean,pareto,recommended";
+
+fn point_row(i: usize, p: &PointResult, recommended: bool) -> String {
+    let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
+    let params = match p.setting {
+        Setting::Asa(a) => format!(
+            "{},{},{},{},{},{},{},{},{},,",
+            a.theta_deg,
+            a.near_m,
+            a.period_s,
+            a.uwb.min_hz,
+            a.uwb.gamma_hz,
+            a.uwb.max_hz,
+            a.radar.min_hz,
+            a.radar.gamma_hz,
+            a.radar.max_hz
+        ),
+        Setting::Fixed { uwb_hz, radar_hz } => format!(",,,,,,,,,{uwb_hz},{radar_hz}"),
+    };
+    format!(
+        "{i},{},{params},{},{},{},{},{},{},{},{}\n",
+        p.setting.kind(),
+        p.rmse.n,
+        p.rmse.mean,
+        opt(p.rmse.ci95_half_width),
+        p.sensing_j,
+        p.sensing_power_w,
+        p.sensing_saving,
+        p.pareto,
+        recommended
+    )
+}
+
+fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(), SweepError> {
+    let rec = |i: usize| report.recommended == Some(i);
+    let mut all = format!("{POINTS_HEADER}\n");
+    for (i, p) in report.points.iter().enumerate() {
+        all.push_str(&point_row(i, p, rec(i)));
+    }
+    write_file(dir, "points.csv", all.as_bytes())?;
+    let mut front = format!("{POINTS_HEADER}\n");
+    for &i in &report.front {
+        front.push_str(&point_row(i, &report.points[i], rec(i)));
+    }
+    write_file(dir, "pareto.csv", front.as_bytes())?;
+    write_file(dir, "recommended.ron", report.recommendation().as_bytes())?;
+
+    let cm = |p: &PointResult| (p.sensing_j, p.rmse.mean * 100.0);
+    let mut series = vec![
+        Series {
+            label: format!("grid points ({})", report.points.len()),
+            points: report.points.iter().map(cm).collect(),
+            color: 6,
+            mark: Mark::Points,
+        },
+        Series {
+            label: "Pareto front".into(),
+            points: report
+                .front
+                .iter()
+                .map(|&i| cm(&report.points[i]))
+                .collect(),
+            color: 0,
+            mark: Mark::LinePoints,
+        },
+    ];
+    if let Some(i) = report.recommended {
+        series.push(Series {
+            label: "recommended".into(),
+            points: vec![cm(&report.points[i])],
+            color: 3,
+            mark: Mark::Points,
+        });
+    }
+    let names: Vec<&str> = spec.scenarios.iter().map(|s| s.name.as_str()).collect();
+    let panel = Panel {
+        title: format!(
+            "{}: {} × {} seed(s) per point",
+            names.join(", "),
+            names.len(),
+            spec.seeds
+        ),
+        x_label: "mean sensing energy per run (J)".into(),
+        y_label: "mean RMSE, primary estimator (cm)".into(),
+        series,
+        hlines: vec![Guide {
+            label: format!("budget {:.1} cm", spec.budget_rmse_m * 100.0),
+            at: spec.budget_rmse_m * 100.0,
+            color: plot::color(3),
+            dashed: false,
+        }],
+        ..Panel::default()
+    };
+    plot::panels_png(
+        &dir.join("pareto.png"),
+        &format!(
+            "Sweep {:?}: sensing energy vs localization error",
+            spec.name
+        ),
+        1,
+        &[panel],
+        (1000, 700),
+    )?;
+    Ok(())
+}
+
+/// The sweep as text: what it ran and the recommendation.
+pub fn report_text(spec: &SweepSpec, report: &SweepReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "sweep {:?}: {} grid point(s){} × {} scenario(s) × {} seed(s); Pareto front {} point(s)",
+        spec.name,
+        spec.points.len(),
+        if spec.skipped > 0 {
+            format!(" ({} combination(s) with f_min ≥ γ left out)", spec.skipped)
+        } else {
+            String::new()
+        },
+        spec.scenarios.len(),
+        spec.seeds,
+        report.front.len()
+    );
+    out.push_str(&report.recommendation());
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn field_line_finds_nested_keys_outside_comments() {
+        let text = "Sweep(\n  // radar: (gamma_hz: [1.0])\n  asa: (\n    uwb: (gamma_hz: [7.0]),\n    radar: (\n      gamma_hz: [16.0, 500.0],\n    ),\n  ),\n)\n";
+        assert_eq!(field_line(text, "asa.radar.gamma_hz[1]"), Some(6));
+        assert_eq!(field_line(text, "asa.uwb.gamma_hz[0]"), Some(4));
+        assert_eq!(field_line(text, "budget.rmse_m"), None);
+    }
+
+    #[test]
+    fn fixed_setting_block_is_scenario_ron() {
+        let block = Setting::Fixed {
+            uwb_hz: 7.0,
+            radar_hz: 16.0,
+        }
+        .ron_block();
+        assert_eq!(
+            block,
+            "asa: None,\nsensors: (uwb: (rate_hz: 7.0), radar: (rate_hz: 16.0)),\n"
+        );
+    }
+}

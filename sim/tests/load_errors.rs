@@ -1,0 +1,281 @@
+//! Every kind of bad input is an error value that names the file, the place, the field, the
+//! value and what is allowed; nothing panics.
+
+// Helpers outside #[test] functions: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
+
+use std::path::PathBuf;
+
+use feel_sim::{LoadError, check_file, load_scenario, load_world};
+
+const WORLD: &str = "World(name: \"w\", size: (12.0, 8.0), obstacles: [(shape: Box(size: (1.0, 1.0)), at: (6.0, 6.0), material: Wood)], anchors: [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7), (0.3, 7.7)])";
+const TRACK: &str = "Straight(from: (1.5, 4.0), to: (10.5, 4.0))";
+
+/// A fresh folder holding `world.ron` (the good world unless given) and `file` = `text`.
+fn write(tag: &str, file: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("feel-load-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("world.ron"), WORLD).unwrap();
+    let path = dir.join(file);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn scenario_error(tag: &str, fields: &str) -> String {
+    let text = format!("Scenario(world: \"world.ron\", track: {TRACK}, {fields})");
+    let path = write(tag, "s.ron", &text);
+    let err = load_scenario(&path).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains(&path.display().to_string()),
+        "names the file: {msg}"
+    );
+    msg
+}
+
+fn world_error(tag: &str, text: &str) -> String {
+    let path = write(tag, "w2.ron", text);
+    let msg = load_world(&path).unwrap_err().to_string();
+    assert!(msg.contains("w2.ron"), "names the file: {msg}");
+    msg
+}
+
+#[test]
+fn syntax_error_gives_line_and_column() {
+    let path = write(
+        "syntax",
+        "s.ron",
+        "Scenario(\n  world: \"world.ron\",\n  track: Straight(from: (1.5, 4.0) to: (10.5, 4.0)),\n)",
+    );
+    let err = load_scenario(&path).unwrap_err();
+    match &err {
+        LoadError::Parse { line, .. } => assert_eq!(*line, 3),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    assert!(err.to_string().contains("s.ron:3:"), "{err}");
+}
+
+#[test]
+fn unknown_field_is_an_error() {
+    let msg = scenario_error("unknown", "sped_kmh: 1.0");
+    assert!(
+        msg.contains("sped_kmh") && msg.contains("speed_kmh"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_required_field_is_an_error() {
+    let path = write("missing", "s.ron", "Scenario(world: \"world.ron\")");
+    let msg = load_scenario(&path).unwrap_err().to_string();
+    assert!(msg.contains("track"), "{msg}");
+}
+
+#[test]
+fn missing_world_file_shows_written_and_resolved_path() {
+    let path = write(
+        "noworld",
+        "s.ron",
+        &format!("Scenario(world: \"../nowhere/office.ron\", track: {TRACK})"),
+    );
+    let err = load_scenario(&path).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, LoadError::WorldNotFound { .. }), "{msg}");
+    assert!(
+        msg.contains("\"../nowhere/office.ron\""),
+        "as written: {msg}"
+    );
+    let resolved = path.parent().unwrap().join("../nowhere/office.ron");
+    assert!(
+        msg.contains(&resolved.display().to_string()),
+        "as resolved: {msg}"
+    );
+}
+
+#[test]
+fn zero_world_size_is_an_error() {
+    let msg = world_error(
+        "size",
+        "World(size: (0.0, 8.0), anchors: [(0.3, 0.3), (1.0, 0.3), (1.0, 1.0)])",
+    );
+    assert!(msg.contains("size.0") && msg.contains("> 0"), "{msg}");
+}
+
+#[test]
+fn negative_radius_is_an_error() {
+    let msg = world_error(
+        "radius",
+        "World(size: (12.0, 8.0), obstacles: [(shape: Circle(radius: -0.2), at: (6.0, 6.0), material: Plant)], anchors: [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7)])",
+    );
+    assert!(
+        msg.contains("obstacles[0].shape.radius") && msg.contains("-0.2"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn nan_speed_is_an_error() {
+    let msg = scenario_error("nan", "speed_kmh: NaN");
+    assert!(msg.contains("speed_kmh") && msg.contains("NaN"), "{msg}");
+}
+
+#[test]
+fn zero_rate_is_an_error() {
+    let msg = scenario_error("rate0", "sensors: (uwb: (rate_hz: 0.0))");
+    assert!(
+        msg.contains("sensors.uwb.rate_hz") && msg.contains("> 0"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn speed_above_the_vehicle_maximum_says_so() {
+    let msg = scenario_error("fast", "speed_kmh: 4.5");
+    assert!(
+        msg.contains("4.5") && msg.contains("maximum") && msg.contains('4'),
+        "{msg}"
+    );
+}
+
+#[test]
+fn sensor_rate_above_the_part_maximum_is_an_error() {
+    let msg = scenario_error("radarfast", "sensors: (radar: (rate_hz: 200.0))");
+    assert!(msg.contains("AWR1843") && msg.contains("130"), "{msg}");
+}
+
+#[test]
+fn fewer_than_three_anchors_is_an_error() {
+    let msg = world_error(
+        "anchors",
+        "World(size: (12.0, 8.0), anchors: [(0.3, 0.3), (11.7, 0.3)])",
+    );
+    assert!(
+        msg.contains("anchors") && msg.contains("at least 3"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn anchor_outside_the_world_is_an_error() {
+    let msg = world_error(
+        "anchorout",
+        "World(size: (12.0, 8.0), anchors: [(0.3, 0.3), (11.7, 0.3), (12.5, 7.7)])",
+    );
+    assert!(msg.contains("anchors[2]") && msg.contains("12.5"), "{msg}");
+}
+
+#[test]
+fn track_point_outside_the_world_is_an_error() {
+    let path = write(
+        "trackout",
+        "s.ron",
+        "Scenario(world: \"world.ron\", track: Straight(from: (1.5, 4.0), to: (13.0, 4.0)))",
+    );
+    let msg = load_scenario(&path).unwrap_err().to_string();
+    assert!(msg.contains("track") && msg.contains("13.000"), "{msg}");
+}
+
+#[test]
+fn asa_rates_out_of_order_are_an_error() {
+    let msg = scenario_error(
+        "asa",
+        "asa: Some((uwb: (min_hz: 8.0, gamma_hz: 7.0, max_hz: 10.0)))",
+    );
+    assert!(
+        msg.contains("asa.uwb") && msg.contains("min_hz < gamma_hz < max_hz"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn unknown_material_is_an_error() {
+    let msg = world_error(
+        "material",
+        "World(size: (12.0, 8.0), obstacles: [(shape: Circle(radius: 0.2), at: (6.0, 6.0), material: Cheese)], anchors: [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7)])",
+    );
+    assert!(msg.contains("Cheese") && msg.contains("Plant"), "{msg}");
+}
+
+#[test]
+fn unknown_estimator_is_an_error() {
+    let msg = scenario_error("estimator", "estimators: [Feel, Magic]");
+    assert!(msg.contains("Magic") && msg.contains("ImuUwb"), "{msg}");
+}
+
+#[test]
+fn empty_file_is_an_error() {
+    let path = write("empty", "s.ron", "  // nothing here\n\n");
+    assert!(matches!(check_file(&path), Err(LoadError::Empty { .. })));
+}
+
+#[test]
+fn track_through_an_obstacle_names_the_place() {
+    // The box at (6, 6) is 1 m square; a track at y = 6 runs through it.
+    let path = write(
+        "through",
+        "s.ron",
+        "Scenario(world: \"world.ron\", track: Straight(from: (1.5, 6.0), to: (10.5, 6.0)))",
+    );
+    let msg = load_scenario(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("obstacles[0]") && msg.contains("collisions_expected"),
+        "{msg}"
+    );
+    // The vehicle's front reaches the box's left face (x = 5.5) when its reference point
+    // is 0.18 m before it; the report is at the first 5 cm sample past that.
+    assert!(msg.contains("(5.35, 6.00)"), "{msg}");
+    let allowed = write(
+        "through-ok",
+        "s.ron",
+        "Scenario(world: \"world.ron\", track: Straight(from: (1.5, 6.0), to: (10.5, 6.0)), collisions_expected: true)",
+    );
+    assert!(load_scenario(&allowed).is_ok());
+}
+
+#[test]
+fn check_tells_world_from_scenario() {
+    let world = write("check", "world2.ron", WORLD);
+    assert!(check_file(&world).unwrap().starts_with("world \"w\""));
+    let scenario = write(
+        "check",
+        "s.ron",
+        &format!("Scenario(world: \"world.ron\", track: {TRACK})"),
+    );
+    assert!(check_file(&scenario).unwrap().starts_with("scenario \"s\""));
+}
+
+#[test]
+fn regression_huge_race_radius_is_an_error_not_an_abort() {
+    // Found by load_robust: a mutated radius of 1e12 m once built a polyline of 10¹⁴ points.
+    let path = write(
+        "hugeradius",
+        "s.ron",
+        "Scenario(world: \"world.ron\", track: Race(center: (6.0, 4.0), straight: 3.0, radius: 1e12))",
+    );
+    let msg = load_scenario(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("track") && msg.contains("inside the room"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn room_larger_than_an_indoor_world_is_an_error() {
+    let msg = world_error(
+        "hugeroom",
+        "World(size: (1e9, 8.0), anchors: [(0.3, 0.3), (1.0, 0.3), (1.0, 1.0)])",
+    );
+    assert!(
+        msg.contains("size.0") && msg.contains("at most 1000"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn physics_rate_must_be_an_allowed_divisor_of_1_khz() {
+    let msg = scenario_error("physics", "physics_hz: 300.0");
+    assert!(
+        msg.contains("physics_hz") && msg.contains("500.0, 1000.0"),
+        "{msg}"
+    );
+}

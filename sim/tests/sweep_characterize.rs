@@ -1,0 +1,159 @@
+//! `feel sweep --characterize` (the paper's Fig. 5) with a stand-in whose RMSE falls
+//! exponentially with the rates: γ against the closed form, the saving against the power
+//! model, the outputs, bad characterization files.
+#![allow(clippy::unwrap_used, reason = "tests: a failed setup is a failed test")]
+
+mod sweep_support;
+
+use std::fs;
+
+use feel_sensors::power::PowerModel;
+use feel_sim::load_scenario;
+use feel_sim::sweep::characterize::{PAPER_RADAR_HZ, PAPER_TOLERANCE_M, PAPER_UWB_HZ};
+use feel_sim::sweep::{CharacterizeSpec, characterize, load_characterize, threshold_rate};
+use sweep_support::{
+    A_M, B_R_M, B_U_M, TAU_R_HZ, TAU_U_HZ, assert_png, fake_run, scenarios_dir, scratch,
+};
+
+/// The closed-form threshold of RMSE(f) = a + b e^(−f/τ) against f_max: the curve is within
+/// `tol` of RMSE(f_max) for f > f* = −τ ln(tol/b + e^(−f_max/τ)); γ is the lowest listed
+/// rate above f*.
+fn closed_form_gamma(rates: &[f64], b: f64, tau: f64, tol: f64) -> f64 {
+    let f_max = *rates.last().unwrap();
+    let f_star = -tau * (tol / b + (-f_max / tau).exp()).ln();
+    rates.iter().copied().find(|&f| f > f_star).unwrap()
+}
+
+#[test]
+fn threshold_rate_on_an_exponential_curve_is_the_closed_form() {
+    for (b, tau, tol) in [
+        (0.2, 2.0, 0.01),
+        (0.3, 5.0, 0.01),
+        (0.5, 20.0, 0.02),
+        (0.05, 1.0, 0.01),
+    ] {
+        for rates in [&PAPER_UWB_HZ[..], &PAPER_RADAR_HZ[..]] {
+            let curve: Vec<(f64, f64)> = rates
+                .iter()
+                .map(|&f| (f, A_M + b * (-f / tau).exp()))
+                .collect();
+            assert_eq!(
+                threshold_rate(&curve, tol),
+                Some(closed_form_gamma(rates, b, tau, tol)),
+                "b {b} τ {tau} tol {tol} rates {rates:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_lucky_dip_at_a_low_rate_does_not_set_gamma() {
+    // 2 Hz dips to the reference, 3–5 Hz are 2 cm worse: γ is 6 Hz, not 2 Hz.
+    let curve = [
+        (1.0, 0.30),
+        (2.0, 0.10),
+        (3.0, 0.12),
+        (4.0, 0.12),
+        (5.0, 0.12),
+        (6.0, 0.105),
+        (10.0, 0.10),
+    ];
+    assert_eq!(threshold_rate(&curve, 0.01), Some(6.0));
+    assert_eq!(threshold_rate(&[], 0.01), None);
+}
+
+#[test]
+fn characterization_finds_gamma_saving_and_a_pasteable_block() {
+    let dir = scratch("characterize");
+    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
+    let spec = CharacterizeSpec::paper("test", vec![scenario], 2);
+    let c = characterize(&spec, &dir, 2, |s| Ok(fake_run(s))).unwrap();
+
+    // The fake adds the same seed offset at every rate: γ is the noise-free closed form.
+    let gamma_u = closed_form_gamma(&PAPER_UWB_HZ, B_U_M, TAU_U_HZ, PAPER_TOLERANCE_M);
+    let gamma_r = closed_form_gamma(&PAPER_RADAR_HZ, B_R_M, TAU_R_HZ, PAPER_TOLERANCE_M);
+    assert_eq!((c.gamma_u_hz, c.gamma_r_hz), (gamma_u, gamma_r));
+    // With these curves: f*_u = 5.74 Hz → 6 Hz, f*_r = 17.0 Hz → 24 Hz.
+    assert_eq!((gamma_u, gamma_r), (6.0, 24.0));
+
+    // Saving at (γ_u, γ_r) from the power model directly.
+    let m = PowerModel::default();
+    let saving = 1.0 - m.sensing_w(gamma_u, gamma_r) / m.sensing_w(10.0, 130.0);
+    assert!(
+        (c.saving - saving).abs() < 1e-12,
+        "{} vs {saving}",
+        c.saving
+    );
+    assert_eq!(c.uwb.len(), PAPER_UWB_HZ.len());
+    assert_eq!(c.radar.len(), PAPER_RADAR_HZ.len());
+
+    // The block: paper f_min (5 Hz, 4 Hz) below γ, γ as found, maximum rates.
+    assert_eq!(
+        (c.asa.uwb.min_hz, c.asa.uwb.gamma_hz, c.asa.uwb.max_hz),
+        (5.0, 6.0, 10.0)
+    );
+    assert_eq!(
+        (c.asa.radar.min_hz, c.asa.radar.gamma_hz, c.asa.radar.max_hz),
+        (4.0, 24.0, 130.0)
+    );
+    let text = fs::read_to_string(dir.join("asa.ron")).unwrap();
+    assert!(
+        text.contains("gamma_hz: 6.0") && text.contains("gamma_hz: 24.0"),
+        "{text}"
+    );
+
+    let (header, rows) = sweep_support::read_csv(&dir.join("characterize.csv"));
+    assert_eq!(rows.len(), PAPER_UWB_HZ.len() + PAPER_RADAR_HZ.len());
+    let power = sweep_support::column(&header, &rows, "sensing_power_w_mean");
+    // The first row is f_u = 1 Hz at f_r = 130 Hz.
+    assert!((power[0] - m.sensing_w(1.0, 130.0)).abs() < 1e-12);
+    assert_png(&dir.join("fig5.png"));
+}
+
+#[test]
+fn gamma_at_the_maximum_rate_still_gives_a_valid_block() {
+    // RMSE falls by more than 1 cm up to the last step: γ = f_max; ASA needs γ < f_max.
+    let dir = scratch("no-saving");
+    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
+    let mut spec = CharacterizeSpec::paper("steep", vec![scenario], 1);
+    spec.uwb_hz = vec![9.0, 10.0];
+    let c = characterize(&spec, &dir, 1, |s| {
+        let mut r = fake_run(s);
+        r.estimators[0].rmse_m = 1.0 - 0.05 * s.sensors.uwb_rate_hz;
+        Ok(r)
+    })
+    .unwrap();
+    assert_eq!(c.gamma_u_hz, 10.0);
+    assert!(c.asa.validate().is_ok(), "{:?}", c.asa);
+    assert_eq!(c.asa.uwb.gamma_hz, 9.0);
+    assert!(!c.notes.is_empty());
+}
+
+#[test]
+fn bad_characterization_files_name_the_field() {
+    let dir = scratch("bad-characterize");
+    let e2 = scenarios_dir().join("e2-race-high.ron");
+    for (name, body, needle) in [
+        ("unknown", "uwb_rate: [1.0]", "uwb_rate"),
+        ("no-max", "uwb_hz: [1.0, 5.0]", "field `uwb_hz`"),
+        (
+            "too-fast",
+            "radar_hz: [1.0, 130.0, 200.0]",
+            "field `radar_hz[2]`",
+        ),
+        ("tolerance", "tolerance_m: 0.0", "field `tolerance_m`"),
+    ] {
+        let path = dir.join(format!("{name}.ron"));
+        fs::write(
+            &path,
+            format!(
+                "Characterize(\n    scenarios: [{:?}],\n    {body},\n)\n",
+                e2.display().to_string()
+            ),
+        )
+        .unwrap();
+        let err = load_characterize(&path).unwrap_err().to_string();
+        assert!(err.contains(&path.display().to_string()), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+    }
+}

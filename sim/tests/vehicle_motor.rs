@@ -1,0 +1,133 @@
+//! Motor and tyre physics against closed forms: no-load speed, stall-torque acceleration,
+//! slip beyond the traction limit; and a wall across the track.
+
+// Helpers outside #[test] functions: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
+
+use std::io::Write;
+
+use feel_sim::{ControllerParams, VehicleParams, VehicleSim, load_scenario};
+
+/// A scenario file in a temporary folder next to a world file; returns the scenario path.
+fn write_files(tag: &str, world: &str, scenario: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("feel-vehicle-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::File::create(dir.join("world.ron"))
+        .unwrap()
+        .write_all(world.as_bytes())
+        .unwrap();
+    let path = dir.join("scenario.ron");
+    std::fs::File::create(&path)
+        .unwrap()
+        .write_all(scenario.as_bytes())
+        .unwrap();
+    path
+}
+
+/// An empty 30 × 30 m hall: room to accelerate freely.
+fn hall(tag: &str) -> feel_sim::Scenario {
+    let path = write_files(
+        tag,
+        "World(size: (30.0, 30.0), anchors: [(1.0, 1.0), (29.0, 1.0), (29.0, 29.0)])",
+        r#"Scenario(world: "world.ron", track: Straight(from: (2.0, 15.0), to: (28.0, 15.0)), calibration_s: 0.0)"#,
+    );
+    load_scenario(&path).unwrap()
+}
+
+fn speed(sim: &VehicleSim) -> f64 {
+    sim.truth().velocity_mps.norm()
+}
+
+#[test]
+fn full_voltage_on_a_free_vehicle_reaches_no_load_speed() {
+    // A free vehicle: no rolling resistance, so the only load is the tyre slip force, which
+    // vanishes at steady state; the closed form is v = ω₀/G · r.
+    let params = VehicleParams {
+        rolling_resistance: 0.0,
+        ..VehicleParams::default()
+    };
+    let mut sim =
+        VehicleSim::with_params(&hall("free"), params, ControllerParams::default()).unwrap();
+    // 10 000 rpm / 20 × 0.0325 m (the datasheet-style motor numbers, independently of the code).
+    let expected = 10_000.0 / 60.0 * std::f64::consts::TAU / 20.0 * 0.0325;
+    // Mechanical time constant ≈ (m/2)·r²/(T_s/ω₀) ≈ 0.45 s: 4 s is ≈ 9 time constants, but
+    // the track is only 26 m long, ≈ 15 s at this speed.
+    for _ in 0..4000 {
+        sim.step_with_voltages([5.0, 5.0]);
+    }
+    let v = speed(&sim);
+    assert!(
+        (v / expected - 1.0).abs() < 0.02,
+        "speed {v} m/s, no-load × radius {expected} m/s"
+    );
+}
+
+#[test]
+fn initial_acceleration_matches_stall_force_over_mass() {
+    let mut sim = VehicleSim::new(&hall("stall")).unwrap();
+    // Stall force of both wheels: 2 × 8 mN·m × 20 / 0.0325 m = 9.85 N on 2.5 kg.
+    let expected = 2.0 * 0.008 * 20.0 / 0.0325 / 2.5;
+    // Average over the first 20 ms (the motor's speed, hence its back-EMF, is still ≈ 0).
+    for _ in 0..20 {
+        sim.step_with_voltages([5.0, 5.0]);
+    }
+    let a = speed(&sim) / 0.020;
+    assert!(
+        (a / expected - 1.0).abs() < 0.10,
+        "initial acceleration {a} m/s², stall force / mass {expected} m/s²"
+    );
+    assert_eq!(
+        sim.wheels_slipping(),
+        [false, false],
+        "μ = 0.8 holds the stall force"
+    );
+}
+
+#[test]
+fn asking_beyond_the_traction_limit_makes_the_wheels_slip() {
+    // μ = 0.2: traction per wheel 0.2 × N ≈ 1.9 N, below the 4.9 N stall force.
+    let params = VehicleParams {
+        friction_mu: 0.2,
+        ..VehicleParams::default()
+    };
+    let mut sim =
+        VehicleSim::with_params(&hall("slip"), params, ControllerParams::default()).unwrap();
+    for _ in 0..100 {
+        sim.step_with_voltages([5.0, 5.0]);
+    }
+    assert_eq!(sim.wheels_slipping(), [true, true]);
+    let surface = sim.wheel_speeds_radps()[0] * 0.0325;
+    let v = speed(&sim);
+    assert!(
+        surface > 1.5 * v,
+        "wheel surface {surface} m/s vs ground {v} m/s"
+    );
+    // Acceleration is capped at the traction force: 2 μ N / m, with N the driven wheels'
+    // share of the weight (caster 0.03/0.14 of it): a = μ g (1 − 0.03/0.14).
+    let cap = 0.2 * 9.806_65 * (1.0 - 0.03 / 0.14);
+    let a = v / 0.100;
+    assert!(
+        a <= cap * 1.02 && a > cap * 0.9,
+        "acceleration {a} m/s², cap {cap} m/s²"
+    );
+}
+
+#[test]
+fn a_wall_across_the_track_stops_the_vehicle_and_counts_a_collision() {
+    let path = write_files(
+        "wall",
+        "World(size: (12.0, 8.0), obstacles: [(shape: Wall(to: (6.0, 6.0)), at: (6.0, 2.0), material: Drywall)], anchors: [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7), (0.3, 7.7)])",
+        r#"Scenario(world: "world.ron", track: Straight(from: (1.5, 4.0), to: (10.5, 4.0)), speed_kmh: 4.0, collisions_expected: true)"#,
+    );
+    let s = load_scenario(&path).unwrap();
+    let mut sim = VehicleSim::new(&s).unwrap();
+    for _ in 0..15_000 {
+        sim.step(None);
+    }
+    assert!(sim.collisions() >= 1, "no collision reported");
+    assert!(!sim.finished());
+    // The footprint's front edge is 0.03 + 0.15 = 0.18 m ahead of the reference point.
+    let x = sim.truth().position_m.x;
+    assert!(x < 6.0 - 0.17 && x > 6.0 - 0.20, "stopped at x = {x} m");
+    assert!(speed(&sim) < 0.01, "still moving at {} m/s", speed(&sim));
+}

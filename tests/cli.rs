@@ -1,0 +1,207 @@
+//! End-to-end tests of the `feel` command and its public file formats.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "tests fail loudly on unexpected errors"
+)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn feel(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_feel"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("feel runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("feel-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Runs a scenario with every output on; returns (stdout, json, trace) texts.
+fn run_with_outputs(dir: &Path, scenario: &str, seed: &str) -> (String, String, String) {
+    let json = dir.join(format!("run-{seed}.json"));
+    let trace = dir.join(format!("trace-{seed}.csv"));
+    let out = feel(&[
+        "run",
+        scenario,
+        "--seed",
+        seed,
+        "--json",
+        json.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "feel run failed: {}",
+        text(&out.stderr)
+    );
+    (
+        text(&out.stdout),
+        std::fs::read_to_string(json).unwrap(),
+        std::fs::read_to_string(trace).unwrap(),
+    )
+}
+
+/// The JSON summary with its wall-clock fields (the only ones allowed to differ) removed.
+fn without_wall_time(json: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+    let obj = v.as_object_mut().unwrap();
+    obj.remove("wall_time_s");
+    obj.remove("realtime_factor");
+    for e in obj["estimators"].as_array_mut().unwrap() {
+        e.as_object_mut().unwrap().remove("step_ns");
+    }
+    v
+}
+
+#[test]
+fn run_prints_a_table_and_writes_the_public_formats() {
+    let dir = temp_dir("formats");
+    let (stdout, json, trace) = run_with_outputs(&dir, "scenarios/e1-straight-low.ron", "3");
+    for needle in [
+        "feel",
+        "imu_uwb",
+        "imu_radar",
+        "RMSE cm",
+        "energy",
+        "latency",
+    ] {
+        assert!(stdout.contains(needle), "table lacks {needle:?}:\n{stdout}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["scenario"], "e1-straight-low");
+    assert_eq!(v["seed"], 3);
+    assert_eq!(v["track_completed"], true);
+    assert_eq!(v["collisions"], 0);
+    let names: Vec<&str> = v["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["feel", "imu_uwb", "imu_radar"]);
+    for key in [
+        "imu_j",
+        "uwb_j",
+        "radar_j",
+        "sensing_j",
+        "system_j",
+        "fixed_rate_sensing_j",
+    ] {
+        assert!(v["energy"][key].as_f64().unwrap() > 0.0, "energy.{key}");
+    }
+    // 1 kHz IMU over the simulated time (one sample per tick, tick 0 included).
+    let sim_time_s = v["sim_time_s"].as_f64().unwrap();
+    let imu = v["samples"]["imu"].as_u64().unwrap();
+    assert_eq!(imu, (sim_time_s * 1000.0).round() as u64 + 1);
+
+    let mut lines = trace.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,x_true_m,y_true_m,theta_true_rad,x_est_m,y_est_m,err_m,f_uwb_hz,f_radar_hz,sensing_power_w,nearest_m"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == 11));
+    // One row per 10 ms.
+    let t1: f64 = rows[1][0].parse().unwrap();
+    let t0: f64 = rows[0][0].parse().unwrap();
+    assert!((t1 - t0 - 0.01).abs() < 1e-9);
+}
+
+#[test]
+fn same_seed_gives_the_same_bytes_and_another_seed_differs() {
+    let dir = temp_dir("determinism");
+    let (_, json_a, trace_a) = run_with_outputs(&dir, "scenarios/e2-straight-high.ron", "7");
+    let (_, json_b, trace_b) = run_with_outputs(&dir, "scenarios/e2-straight-high.ron", "7");
+    assert!(trace_a == trace_b, "same seed, different traces");
+    assert_eq!(without_wall_time(&json_a), without_wall_time(&json_b));
+    let (_, json_c, trace_c) = run_with_outputs(&dir, "scenarios/e2-straight-high.ron", "8");
+    assert_ne!(trace_a, trace_c);
+    assert_ne!(without_wall_time(&json_a), without_wall_time(&json_c));
+}
+
+#[test]
+fn samples_dir_holds_every_sensor_stream_with_its_header() {
+    let dir = temp_dir("samples");
+    let out = feel(&[
+        "run",
+        "scenarios/e1-straight-high.ron",
+        "--samples",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let expected = [
+        ("imu.csv", "t_us,ax_mps2,ay_mps2,gz_radps"),
+        (
+            "uwb.csv",
+            "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,n_ranges",
+        ),
+        ("uwb_ranges.csv", "t_us,anchor,range_m,nlos"),
+        (
+            "radar.csv",
+            "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,nearest_m,n_points",
+        ),
+        ("radar_points.csv", "t_us,x_m,y_m,radial_mps,snr_db,ghost"),
+    ];
+    for (file, header) in expected {
+        let body = std::fs::read_to_string(dir.join(file)).unwrap();
+        let mut lines = body.lines();
+        assert_eq!(lines.next(), Some(header), "{file}");
+        assert!(lines.next().is_some(), "{file} has no rows");
+    }
+    // A sample reaches the fusion core after it was measured.
+    let uwb = std::fs::read_to_string(dir.join("uwb.csv")).unwrap();
+    for row in uwb.lines().skip(1) {
+        let cols: Vec<u64> = row.split(',').take(2).map(|c| c.parse().unwrap()).collect();
+        assert!(
+            cols[0] > cols[1],
+            "t_us {} not after t_meas_us {}",
+            cols[0],
+            cols[1]
+        );
+    }
+}
+
+#[test]
+fn bad_scenario_exits_2_naming_the_file() {
+    let dir = temp_dir("bad");
+    let path = dir.join("broken.ron");
+    std::fs::write(&path, "Scenario(name: \"x\", wrold: \"w.ron\")").unwrap();
+    let out = feel(&["run", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("broken.ron"), "{err}");
+    assert!(err.contains("wrold"), "{err}");
+}
+
+#[test]
+fn missing_scenario_and_bad_usage_exit_2() {
+    let out = feel(&["run", "no/such/scenario.ron"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("no/such/scenario.ron"));
+    let out = feel(&["run"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = feel(&["frobnicate"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn check_describes_worlds_and_scenarios() {
+    let out = feel(&["check", "worlds/office.ron"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).to_lowercase().contains("world"));
+    let out = feel(&["check", "scenarios/asa-demo.ron"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).to_lowercase().contains("scenario"));
+}
