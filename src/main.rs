@@ -47,6 +47,40 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+    /// Tune ASA: run a grid of ASA settings or fixed rates, write every point, the
+    /// energy-vs-RMSE Pareto front (CSV, PNG) and the cheapest setting within the budget.
+    ///
+    /// With --characterize, FILE is a characterization (paper Fig. 5): RMSE and power
+    /// against f_u and f_r at fixed rates, and γ_u, γ_r as a ready `asa:` block.
+    Sweep {
+        /// A sweep file (`scenarios/sweeps/*.ron`).
+        file: PathBuf,
+        /// FILE is a `Characterize(...)` file: reproduce Fig. 5 and derive γ_u, γ_r.
+        #[arg(long)]
+        characterize: bool,
+        /// Output folder.
+        #[arg(long, value_name = "DIR", default_value = "out/sweep")]
+        out: PathBuf,
+        /// Worker threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Reproduce the paper's evaluation: DIR/report.md with Fig. 4a-c, 5, 6 and Table I,
+    /// each beside the paper's numbers.
+    Paper {
+        /// Output folder.
+        #[arg(long, value_name = "DIR", default_value = "out/paper")]
+        out: PathBuf,
+        /// Runs per scenario.
+        #[arg(long, default_value_t = feel_sim::paper::DEFAULT_SEEDS)]
+        seeds: u32,
+        /// Worker threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Folder holding the paper's scenario files.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+    },
     /// Merge the output folders of a sharded batch into one.
     Merge {
         /// Where the merged batch goes (must not hold a batch yet).
@@ -120,6 +154,18 @@ fn main() -> ExitCode {
         Some(Command::Batch(args)) => run_batch(&args),
         Some(Command::Merge { out, inputs }) => merge(&inputs, &out),
         Some(Command::Bench { scenario, repeats }) => bench(&scenario, repeats),
+        Some(Command::Sweep {
+            file,
+            characterize,
+            out,
+            threads,
+        }) => sweep(&file, characterize, &out, threads),
+        Some(Command::Paper {
+            out,
+            seeds,
+            threads,
+            scenarios,
+        }) => paper(&out, seeds, threads, &scenarios),
         None => run(&RunArgs {
             scenario: default_scenario(),
             ..RunArgs::default()
@@ -329,4 +375,66 @@ fn bench(path: &Path, repeats: usize) -> ExitCode {
         );
     }
     ExitCode::SUCCESS
+}
+
+fn sweep(file: &Path, characterize: bool, out: &Path, threads: usize) -> ExitCode {
+    use feel_sim::sweep;
+    let result = if characterize {
+        sweep::load_characterize(file)
+            .and_then(|spec| sweep::characterize(&spec, out, threads, feel_sim::paper::simulate))
+            .map(|c| c.text())
+    } else {
+        sweep::load_sweep(file).and_then(|spec| {
+            sweep::run_sweep(&spec, out, threads, feel_sim::paper::simulate)
+                .map(|report| sweep::report_text(&spec, &report))
+        })
+    };
+    report_sweep(result, out)
+}
+
+fn paper(out: &Path, seeds: u32, threads: usize, scenarios: &Path) -> ExitCode {
+    let result = feel_sim::paper::paper(
+        out,
+        seeds,
+        threads,
+        scenarios,
+        feel_sim::paper::simulate,
+        feel_sim::paper::simulate_traced,
+    )
+    .map(|report| {
+        let t = &report.table;
+        format!(
+            "Table I, FEEL row (simulated; paper: 4 km/h, 6.94 cm, 3.15 ms, 4.19 W):\n  \
+             speed {:.1} km/h, max accuracy {:.2} cm, mean latency {:.2} ms, power {:.2} W\n\
+             {}\nreport: {}",
+            t.speed_kmh,
+            t.max_accuracy_m * 100.0,
+            t.latency_ms,
+            t.power_w,
+            report.characterization.text(),
+            report.report.display()
+        )
+    });
+    report_sweep(result, out)
+}
+
+/// Prints a sweep's or the paper's text, or its error: exit 2 for bad input, 1 for a run
+/// that failed.
+fn report_sweep(result: Result<String, feel_sim::sweep::SweepError>, out: &Path) -> ExitCode {
+    use feel_sim::sweep::SweepError;
+    match result {
+        Ok(text) => {
+            println!("{text}");
+            println!("outputs in {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(err) => {
+            eprintln!("error: {err}");
+            let bad_input = matches!(
+                err,
+                SweepError::File(_) | SweepError::Invalid { .. } | SweepError::Scenario { .. }
+            );
+            ExitCode::from(if bad_input { 2 } else { 1 })
+        }
+    }
 }

@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use crate::batch::stats::Stats;
 use crate::plot::{self, Bar, BarChart, BarSeries, Guide, Mark, Note, Panel, Series};
+use crate::runner::{self, ObserveError, Observer, TickView};
 use crate::sweep::{
     Characterization, CharacterizeSpec, Job, Setting, SweepError, characterize, run_jobs, variant,
     write_file,
@@ -50,6 +51,41 @@ pub struct TracePoint {
     pub sensing_power_w: f64,
     /// Distance to the nearest object as ASA sees it, m (`None`: nothing in view).
     pub nearest_m: Option<f64>,
+}
+
+/// Collects the runner's 10 ms ticks as [`TracePoint`]s.
+#[derive(Default)]
+struct TraceCollector(Vec<TracePoint>);
+
+impl Observer for TraceCollector {
+    fn tick(&mut self, v: &TickView<'_>) -> Result<(), ObserveError> {
+        self.0.push(TracePoint {
+            t_s: v.truth.t_us as f64 * 1e-6,
+            x_m: v.truth.position_m.x,
+            y_m: v.truth.position_m.y,
+            heading_rad: v.truth.heading_rad,
+            err_m: v.estimates.first().map_or(f64::NAN, |e| e.error_m),
+            f_uwb_hz: v.f_uwb_hz,
+            f_radar_hz: v.f_radar_hz,
+            sensing_power_w: v.sensing_power_w,
+            nearest_m: v.nearest_m,
+        });
+        Ok(())
+    }
+}
+
+/// The simulator as the `run` closure of [`paper`], the sweeps and batches take.
+pub fn simulate(scenario: &Scenario) -> Result<RunSummary, String> {
+    runner::run(scenario, &mut [])
+        .map(|o| o.summary)
+        .map_err(|e| e.to_string())
+}
+
+/// The simulator with its time series, as the `trace` closure of [`paper`] takes.
+pub fn simulate_traced(scenario: &Scenario) -> Result<(RunSummary, Vec<TracePoint>), String> {
+    let mut trace = TraceCollector::default();
+    let outcome = runner::run(scenario, &mut [&mut trace]).map_err(|e| e.to_string())?;
+    Ok((outcome.summary, trace.0))
 }
 
 /// The paper's test matrix (§IV-A): file name in the scenarios folder, environment (1–3),
