@@ -131,6 +131,15 @@ struct RunArgs {
     /// Write every sensor sample the estimators saw as CSV files into DIR.
     #[arg(long, value_name = "DIR")]
     samples: Option<PathBuf>,
+    /// Save a Rerun recording to FILE (open it with `rerun FILE`).
+    #[arg(long, value_name = "FILE")]
+    rrd: Option<PathBuf>,
+    /// Start a Rerun viewer and stream the run to it (`pip install rerun-sdk==0.36.3`).
+    #[arg(long)]
+    spawn: bool,
+    /// Stream the run to a running Rerun viewer (default: the local viewer's address).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
+    connect: Option<String>,
 }
 
 /// The scenario `feel` runs with no arguments.
@@ -229,6 +238,10 @@ fn run_loaded(scenario: &feel_sim::Scenario, args: &RunArgs) -> anyhow::Result<E
     }
     if let Some(s) = samples.as_mut() {
         observers.push(s);
+    }
+    let mut recordings = recorders(args)?;
+    for r in &mut recordings {
+        observers.push(r.as_mut());
     }
     let outcome = runner::run(scenario, &mut observers)?;
     print!("{}", outcome.summary.table());
@@ -437,4 +450,32 @@ fn report_sweep(result: Result<String, feel_sim::sweep::SweepError>, out: &Path)
             ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
+}
+
+/// The Rerun recordings `--rrd`, `--spawn` and `--connect` ask for.
+#[cfg(feature = "rerun")]
+fn recorders(args: &RunArgs) -> anyhow::Result<Vec<Box<dyn Observer>>> {
+    use feel_sim::record::Recorder;
+    use feel_sim::recording::RecordingObserver;
+    let mut out: Vec<Box<dyn Observer>> = Vec::new();
+    if let Some(path) = &args.rrd {
+        out.push(Box::new(RecordingObserver::new(Recorder::save(path)?)));
+    }
+    if args.spawn {
+        out.push(Box::new(RecordingObserver::new(Recorder::spawn()?)));
+    }
+    if let Some(url) = &args.connect {
+        let url = (!url.is_empty()).then_some(url.as_str());
+        out.push(Box::new(RecordingObserver::new(Recorder::connect(url)?)));
+    }
+    Ok(out)
+}
+
+/// Without the `rerun` feature, asking for a recording is an error that says how to get one.
+#[cfg(not(feature = "rerun"))]
+fn recorders(args: &RunArgs) -> anyhow::Result<Vec<Box<dyn Observer>>> {
+    if args.rrd.is_some() || args.spawn || args.connect.is_some() {
+        anyhow::bail!("this build has no Rerun support: rebuild with the default `rerun` feature");
+    }
+    Ok(Vec::new())
 }

@@ -98,6 +98,10 @@ pub enum MeasurementNoise {
     Fixed,
 }
 
+/// The 0.999 quantile of the χ² distribution with 4 degrees of freedom (tables, e.g. NIST/
+/// SEMATECH e-Handbook §1.3.6.7.4: 18.467).
+const CHI2_4DOF_P999: f64 = 18.467;
+
 /// EKF parameters. `Default` is the paper's §IV-A setting.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EkfParams<T: RealField + Copy> {
@@ -122,6 +126,12 @@ pub struct EkfParams<T: RealField + Copy> {
     pub measurement: MeasurementPolicy,
     /// Where R comes from.
     pub measurement_noise: MeasurementNoise,
+    /// Innovation gate of `EstimatorKind::FeelAdaptive` (not in the paper): a fix whose squared
+    /// Mahalanobis distance Yᵀ (P̂ + R_s)⁻¹ Y from the prediction exceeds this is left out of that
+    /// update. Default 18.47 = the 0.999 quantile of χ² with 4 degrees of freedom (one
+    /// consistent fix in 1000 is rejected); a huge value (1e30) disables the gate. The paper's `Feel` and
+    /// the baselines never gate.
+    pub gate_chi2: T,
 }
 
 impl<T: RealField + Copy> Default for EkfParams<T> {
@@ -136,12 +146,13 @@ impl<T: RealField + Copy> Default for EkfParams<T> {
             process_noise: ProcessNoise::default(),
             measurement: MeasurementPolicy::default(),
             measurement_noise: MeasurementNoise::default(),
+            gate_chi2: lit(CHI2_4DOF_P999),
         }
     }
 }
 
 impl<T: RealField + Copy> EkfParams<T> {
-    /// Checks every number: Q ≥ 0, R > 0, P₀ ≥ 0, α and β in [0, 1], all finite.
+    /// Checks every number: Q ≥ 0, R > 0, P₀ ≥ 0, α and β in [0, 1], gate > 0, all finite.
     pub fn validate(&self) -> Result<(), FusionError> {
         let zero = T::zero();
         let one = T::one();
@@ -152,7 +163,13 @@ impl<T: RealField + Copy> EkfParams<T> {
         })?;
         let unit = |v: T| v >= zero && v <= one;
         check_all(&self.alpha, "ekf.alpha", "in [0, 1]", unit)?;
-        check_all(&self.beta, "ekf.beta", "in [0, 1]", unit)
+        check_all(&self.beta, "ekf.beta", "in [0, 1]", unit)?;
+        check_all(
+            &nalgebra::Vector1::new(self.gate_chi2),
+            "ekf.gate_chi2",
+            "finite and > 0",
+            |v| v > zero,
+        )
     }
 }
 
@@ -236,12 +253,14 @@ impl<T: RealField + Copy> Ekf<T> {
         }
     }
 
-    /// Update with measurement Z (H = I) of diagonal covariance `r_diag`: Y = Z − X̂,
-    /// S = P̂ + R, K = P̂ S⁻¹, X = X̂ + K Y, P = (I − K) P̂ (I − K)ᵀ + K R Kᵀ.
-    /// On `Err` (S not positive definite, or a non-finite result) the state is unchanged.
-    pub fn update(&mut self, z: &Vector4<T>, r_diag: &Vector4<T>) -> Result<(), FusionError> {
+    /// Cholesky factor S = L Lᵀ of S = P̂ + diag(`r_diag`) (S differs from P̂ only on the
+    /// diagonal), with the reciprocals of L's diagonal; `SingularInnovation` if S is not
+    /// positive definite.
+    fn innovation_factor(
+        &self,
+        r_diag: &Vector4<T>,
+    ) -> Result<(Matrix4<T>, Vector4<T>), FusionError> {
         let p = &self.p;
-        // Cholesky factor S = L Lᵀ (S = P̂ + R differs from P̂ only on the diagonal).
         let mut l = Matrix4::<T>::zeros();
         let mut inv_diag = Vector4::<T>::zeros();
         for j in 0..4 {
@@ -263,6 +282,38 @@ impl<T: RealField + Copy> Ekf<T> {
                 l[(i, j)] = v * inv_diag[j];
             }
         }
+        Ok((l, inv_diag))
+    }
+
+    /// Squared Mahalanobis distance d² = Yᵀ S⁻¹ Y of a measurement Z (H = I) of diagonal
+    /// covariance `r_diag` from the current state: Y = Z − X̂, S = P̂ + R (dimensionless; χ² with
+    /// 4 degrees of freedom when the filter and R are consistent). `SingularInnovation` if S is
+    /// not positive definite.
+    pub fn innovation_distance2(
+        &self,
+        z: &Vector4<T>,
+        r_diag: &Vector4<T>,
+    ) -> Result<T, FusionError> {
+        let (l, inv_diag) = self.innovation_factor(r_diag)?;
+        // d² = |w|² with L w = Y (forward substitution).
+        let y = z - self.x;
+        let mut w = Vector4::<T>::zeros();
+        for i in 0..4 {
+            let mut v = y[i];
+            for k in 0..i {
+                v -= l[(i, k)] * w[k];
+            }
+            w[i] = v * inv_diag[i];
+        }
+        Ok(w.norm_squared())
+    }
+
+    /// Update with measurement Z (H = I) of diagonal covariance `r_diag`: Y = Z − X̂,
+    /// S = P̂ + R, K = P̂ S⁻¹, X = X̂ + K Y, P = (I − K) P̂ (I − K)ᵀ + K R Kᵀ.
+    /// On `Err` (S not positive definite, or a non-finite result) the state is unchanged.
+    pub fn update(&mut self, z: &Vector4<T>, r_diag: &Vector4<T>) -> Result<(), FusionError> {
+        let (l, inv_diag) = self.innovation_factor(r_diag)?;
+        let p = &self.p;
         // Kᵀ = S⁻¹ P̂ (so K = P̂ S⁻¹, P̂ and S being symmetric): L W = P̂, then Lᵀ Kᵀ = W.
         let mut kt = *p;
         for c in 0..4 {

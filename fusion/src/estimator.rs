@@ -20,33 +20,46 @@ pub enum EstimatorKind {
     ImuUwb,
     /// Baseline: IMU prediction, radar update only (Fig. 4a).
     ImuRadar,
+    /// Not in the paper: FEEL's EKF and carried fixes, but Z and R per axis by inverse-variance
+    /// weighting of the UWB and radar fixes (weights from the fixes' own variances instead of
+    /// the fixed α/β), and an innovation (χ²) gate on each fix (`EkfParams::gate_chi2`). See
+    /// docs/fusion.md, "FEEL-adaptive".
+    FeelAdaptive,
 }
 
 impl EstimatorKind {
-    /// Every kind, in the order the paper lists them.
-    pub const ALL: [EstimatorKind; 3] = [
+    /// Every kind: the paper's three in its order, then `FeelAdaptive`.
+    pub const ALL: [EstimatorKind; 4] = [
         EstimatorKind::Feel,
         EstimatorKind::ImuUwb,
         EstimatorKind::ImuRadar,
+        EstimatorKind::FeelAdaptive,
     ];
 
-    /// The name used in JSON and CSV outputs: `feel`, `imu_uwb`, `imu_radar`.
+    /// The name used in JSON and CSV outputs: `feel`, `imu_uwb`, `imu_radar`, `feel_adaptive`.
     pub const fn name(self) -> &'static str {
         match self {
             EstimatorKind::Feel => "feel",
             EstimatorKind::ImuUwb => "imu_uwb",
             EstimatorKind::ImuRadar => "imu_radar",
+            EstimatorKind::FeelAdaptive => "feel_adaptive",
         }
     }
 
     /// Whether this estimator fuses UWB fixes.
     pub const fn uses_uwb(self) -> bool {
-        matches!(self, EstimatorKind::Feel | EstimatorKind::ImuUwb)
+        matches!(
+            self,
+            EstimatorKind::Feel | EstimatorKind::ImuUwb | EstimatorKind::FeelAdaptive
+        )
     }
 
     /// Whether this estimator fuses radar fixes.
     pub const fn uses_radar(self) -> bool {
-        matches!(self, EstimatorKind::Feel | EstimatorKind::ImuRadar)
+        matches!(
+            self,
+            EstimatorKind::Feel | EstimatorKind::ImuRadar | EstimatorKind::FeelAdaptive
+        )
     }
 }
 
@@ -115,11 +128,45 @@ impl<T: RealField + Copy> Fix<T> {
     }
 }
 
-/// Z and the diagonal of R from the UWB and radar measurements available at a tick (§III-B):
-/// z̄ = w u + (1 − w) r with w = [α_x, α_y, β_x, β_y], σ̄² = w σ²_u + (1 − w) σ²_r, or the single
-/// available sensor's values; `Fixed` replaces σ̄² by `r_diag`.
+/// How the fixes of the two sensors are combined into Z and R when both are available.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Combination {
+    /// The paper's fixed weights w = [α_x, α_y, β_x, β_y] (§III-B).
+    Paper,
+    /// Per-axis inverse-variance weights from the fixes' own variances (`FeelAdaptive`).
+    InverseVariance,
+}
+
+impl Combination {
+    fn of(kind: EstimatorKind) -> Self {
+        match kind {
+            EstimatorKind::FeelAdaptive => Self::InverseVariance,
+            EstimatorKind::Feel | EstimatorKind::ImuUwb | EstimatorKind::ImuRadar => Self::Paper,
+        }
+    }
+}
+
+/// The UWB weight of the inverse-variance combination of two independent measurements of one
+/// quantity: w = (1/σ²_u) / (1/σ²_u + 1/σ²_r) = σ²_r / (σ²_u + σ²_r) (½ if both are exact).
+fn inverse_variance_weight<T: RealField + Copy>(var_u: T, var_r: T) -> T {
+    let sum = var_u + var_r;
+    if sum > T::zero() {
+        var_r / sum
+    } else {
+        lit(0.5)
+    }
+}
+
+/// Z and the diagonal of R from the UWB and radar measurements available at a tick, or the
+/// single available sensor's values; `Fixed` replaces the variances by `r_diag`.
+///
+/// `Paper` (§III-B): z̄ = w u + (1 − w) r with w = [α_x, α_y, β_x, β_y] and
+/// σ̄² = w σ²_u + (1 − w) σ²_r. `InverseVariance`: per axis w = σ²_r / (σ²_u + σ²_r), the same
+/// z̄, and σ̄² = σ²_u σ²_r / (σ²_u + σ²_r) = w σ²_u, the variance of that combination of two
+/// independent measurements (1 / σ̄² = 1/σ²_u + 1/σ²_r).
 pub(crate) fn measurement<T: RealField + Copy>(
     params: &EkfParams<T>,
+    combination: Combination,
     uwb: Option<&Fix<T>>,
     radar: Option<&Fix<T>>,
 ) -> Option<(Vector4<T>, Vector4<T>)> {
@@ -127,12 +174,18 @@ pub(crate) fn measurement<T: RealField + Copy>(
         (None, None) => return None,
         (Some(one), None) | (None, Some(one)) => (one.z, one.var),
         (Some(u), Some(r)) => {
-            let w = Vector4::new(params.alpha.x, params.alpha.y, params.beta.x, params.beta.y);
+            let w = match combination {
+                Combination::Paper => {
+                    Vector4::new(params.alpha.x, params.alpha.y, params.beta.x, params.beta.y)
+                }
+                Combination::InverseVariance => u.var.zip_map(&r.var, inverse_variance_weight),
+            };
             let w_r = Vector4::repeat(T::one()) - w;
-            (
-                w.component_mul(&u.z) + w_r.component_mul(&r.z),
-                w.component_mul(&u.var) + w_r.component_mul(&r.var),
-            )
+            let var = match combination {
+                Combination::Paper => w.component_mul(&u.var) + w_r.component_mul(&r.var),
+                Combination::InverseVariance => w.component_mul(&u.var),
+            };
+            (w.component_mul(&u.z) + w_r.component_mul(&r.z), var)
         }
     };
     match params.measurement_noise {
@@ -177,6 +230,7 @@ pub struct Estimator<T: RealField + Copy> {
     last_uwb: Option<Fix<T>>,
     last_radar: Option<Fix<T>>,
     rejected_fixes: u32,
+    gated_fixes: u32,
 }
 
 impl<T: RealField + Copy> Estimator<T> {
@@ -222,6 +276,7 @@ impl<T: RealField + Copy> Estimator<T> {
             last_uwb: None,
             last_radar: None,
             rejected_fixes: 0,
+            gated_fixes: 0,
         })
     }
 
@@ -314,7 +369,14 @@ impl<T: RealField + Copy> Estimator<T> {
         if fresh_uwb.is_none() && fresh_radar.is_none() {
             return Ok(StepReport::default());
         }
-        let Some((z, r_diag)) = measurement(&self.params, uwb.as_ref(), radar.as_ref()) else {
+        let combination = Combination::of(self.kind);
+        let (uwb, radar) = match combination {
+            Combination::Paper => (uwb, radar),
+            Combination::InverseVariance => (self.gate(uwb), self.gate(radar)),
+        };
+        let Some((z, r_diag)) =
+            measurement(&self.params, combination, uwb.as_ref(), radar.as_ref())
+        else {
             return Ok(StepReport::default());
         };
         self.ekf.update(&z, &r_diag)?;
@@ -322,6 +384,25 @@ impl<T: RealField + Copy> Estimator<T> {
             fused_uwb_meas_us: fresh_uwb.filter(|_| uwb.is_some()).map(|f| f.t_meas_us),
             fused_radar_meas_us: fresh_radar.filter(|_| radar.is_some()).map(|f| f.t_meas_us),
         })
+    }
+
+    /// The fix if its innovation is plausible: d² = Yᵀ (P̂ + R_s)⁻¹ Y ≤ `gate_chi2`, with R_s the
+    /// variances the fix would be fused with alone; otherwise `None`, counted in `gated_fixes`.
+    /// A fix whose d² cannot be computed (S singular) passes, and the update reports the error.
+    fn gate(&mut self, fix: Option<Fix<T>>) -> Option<Fix<T>> {
+        let fix = fix?;
+        let r_diag = match self.params.measurement_noise {
+            MeasurementNoise::FromFixes => fix.var,
+            MeasurementNoise::Fixed => self.params.r_diag,
+        };
+        let plausible = self
+            .ekf
+            .innovation_distance2(&fix.z, &r_diag)
+            .map_or(true, |d2| d2 <= self.params.gate_chi2);
+        if !plausible {
+            self.gated_fixes = self.gated_fixes.saturating_add(1);
+        }
+        plausible.then_some(fix)
     }
 
     /// Queues a UWB fix for the next IMU sample (ignored by `ImuRadar`). Of several fixes before
@@ -415,6 +496,13 @@ impl<T: RealField + Copy> Estimator<T> {
     pub fn rejected_fixes(&self) -> u32 {
         self.rejected_fixes
     }
+
+    /// Updates in which `FeelAdaptive`'s innovation gate left a fix out (a carried fix is tested
+    /// again at every update that would use it, so one fix may count several times); always 0
+    /// for the other kinds.
+    pub fn gated_fixes(&self) -> u32 {
+        self.gated_fixes
+    }
 }
 
 #[cfg(test)]
@@ -435,22 +523,67 @@ mod tests {
         let p = EkfParams::<f64>::default();
         let u = fix(0, [1.0, 2.0, 0.5, -0.5], [0.01, 0.02, 0.03, 0.04]);
         let r = fix(0, [2.0, 4.0, 1.5, 0.5], [0.05, 0.06, 0.07, 0.08]);
-        let (z, var) = measurement(&p, Some(&u), Some(&r)).unwrap();
+        let (z, var) = measurement(&p, Combination::Paper, Some(&u), Some(&r)).unwrap();
         let expect_z = [1.3, 2.6, 1.1, 0.1];
         let expect_var = [0.022, 0.032, 0.054, 0.064];
         for i in 0..4 {
             assert!((z[i] - expect_z[i]).abs() < 1e-12, "z[{i}] = {}", z[i]);
             assert!((var[i] - expect_var[i]).abs() < 1e-12, "var[{i}]");
         }
-        let (z1, var1) = measurement(&p, None, Some(&r)).unwrap();
+        let (z1, var1) = measurement(&p, Combination::Paper, None, Some(&r)).unwrap();
         assert_eq!((z1, var1), (r.z, r.var));
         let fixed = EkfParams {
             measurement_noise: MeasurementNoise::Fixed,
             ..p
         };
-        let (_, var2) = measurement(&fixed, Some(&u), None).unwrap();
+        let (_, var2) = measurement(&fixed, Combination::Paper, Some(&u), None).unwrap();
         assert_eq!(var2, Vector4::new(0.14, 0.06, 0.13, 0.11));
-        assert!(measurement::<f64>(&p, None, None).is_none());
+        assert!(measurement::<f64>(&p, Combination::Paper, None, None).is_none());
+    }
+
+    /// Variances in the ratio the paper's weights imply (σ²_u/σ²_r = (1 − α)/α = 3/7 for
+    /// position, (1 − β)/β = 3/2 for velocity) give the paper's Z; R is then the combination's
+    /// variance σ²_uσ²_r/(σ²_u + σ²_r) (0.021 for 0.03 and 0.07), not the paper's weighted 0.042.
+    #[test]
+    fn inverse_variance_reduces_to_paper_average_at_alpha_ratio() {
+        let p = EkfParams::<f64>::default();
+        let u = fix(0, [1.0, 2.0, 0.5, -0.5], [0.03, 0.006, 0.06, 0.3]);
+        let r = fix(0, [2.0, 4.0, 1.5, 0.5], [0.07, 0.014, 0.04, 0.2]);
+        let (z_paper, var_paper) = measurement(&p, Combination::Paper, Some(&u), Some(&r)).unwrap();
+        let (z, var) = measurement(&p, Combination::InverseVariance, Some(&u), Some(&r)).unwrap();
+        assert!((z - z_paper).norm() < 1e-12, "{z} vs {z_paper}");
+        assert!((var_paper[0] - 0.042).abs() < 1e-12);
+        let expect_var = [0.021, 0.0042, 0.024, 0.12];
+        for i in 0..4 {
+            assert!(
+                (var[i] - expect_var[i]).abs() < 1e-12,
+                "var[{i}] = {}",
+                var[i]
+            );
+        }
+    }
+
+    /// Closed forms of the inverse-variance combination: σ̄² = 1/(1/σ²_u + 1/σ²_r) and
+    /// z̄ = σ̄² (z_u/σ²_u + z_r/σ²_r); an axis with σ² → ∞ takes the other sensor's value and
+    /// variance; two exact measurements average.
+    #[test]
+    fn inverse_variance_closed_forms() {
+        let p = EkfParams::<f64>::default();
+        let u = fix(0, [1.0, 2.0, 0.5, -0.5], [0.01, 0.0025, 1e12, 0.0]);
+        let r = fix(0, [1.4, 3.0, 1.5, 0.5], [0.04, 1e12, 0.001, 0.0]);
+        let (z, var) = measurement(&p, Combination::InverseVariance, Some(&u), Some(&r)).unwrap();
+        let v0 = 1.0 / (1.0 / 0.01 + 1.0 / 0.04);
+        assert!((var[0] - v0).abs() < 1e-15);
+        assert!(
+            (z[0] - v0 * (1.0 / 0.01 + 1.4 / 0.04)).abs() < 1e-12,
+            "{}",
+            z[0]
+        );
+        // Degenerate radar y, degenerate UWB vx.
+        assert!((z[1] - 2.0).abs() < 1e-9 && (var[1] - 0.0025).abs() < 1e-12);
+        assert!((z[2] - 1.5).abs() < 1e-9 && (var[2] - 0.001).abs() < 1e-12);
+        // Both exact: the mean, variance 0.
+        assert!(z[3].abs() < 1e-15 && var[3] == 0.0);
     }
 
     /// Carrying a fix by 0.25 s at rate [0.4, −0.2 m/s, 1, 2 m/s²] moves it by

@@ -206,6 +206,7 @@ fn kinds_fuse_their_own_sensors_and_report_measurement_times() {
         (EstimatorKind::Feel, Some(900), Some(950)),
         (EstimatorKind::ImuUwb, Some(900), None),
         (EstimatorKind::ImuRadar, None, Some(950)),
+        (EstimatorKind::FeelAdaptive, Some(900), Some(950)),
     ];
     for (kind, u, r) in expect {
         let mut est = Estimator::<f64>::new(kind, &config(0), v2(0.0, 0.0), 0.0).unwrap();

@@ -5,6 +5,10 @@ pub mod batch;
 pub mod bench;
 pub mod metrics;
 pub mod output;
+#[cfg(feature = "rerun")]
+pub mod record;
+#[cfg(feature = "rerun")]
+pub mod recording;
 pub mod runner;
 pub mod summary;
 // ASA tuning sweeps, the paper reproduction and their figures (issue 6).

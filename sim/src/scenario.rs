@@ -448,6 +448,7 @@ fn estimator(e: EstimatorSpec) -> EstimatorKind {
         EstimatorSpec::Feel => EstimatorKind::Feel,
         EstimatorSpec::ImuUwb => EstimatorKind::ImuUwb,
         EstimatorSpec::ImuRadar => EstimatorKind::ImuRadar,
+        EstimatorSpec::FeelAdaptive => EstimatorKind::FeelAdaptive,
     }
 }
 
@@ -491,7 +492,7 @@ fn validate_scenario(path: &Path, spec: ScenarioSpec) -> Result<Scenario, LoadEr
             path,
             "estimators",
             "[]",
-            "allowed: at least one of Feel, ImuUwb, ImuRadar",
+            "allowed: at least one of Feel, ImuUwb, ImuRadar, FeelAdaptive",
         ));
     }
     if let Some(i) =

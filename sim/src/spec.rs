@@ -186,6 +186,7 @@ pub enum EstimatorSpec {
     Feel,
     ImuUwb,
     ImuRadar,
+    FeelAdaptive,
 }
 
 /// `asa: Some((...))`; omitted fields take the paper's values (§IV-A).
