@@ -198,12 +198,34 @@ pub(crate) fn ray_segment(
     max_m: f64,
 ) -> Option<f64> {
     let e = b - a;
+    ray_segment_from(d, a, e, cross(a, e), max_m)
+}
+
+/// [`ray_segment`] given the segment's direction `e = b − a` and `t_num = a × e`, which do
+/// not depend on the ray (a fan of rays computes them once per segment).
+#[inline]
+pub(crate) fn ray_segment_from(
+    d: Vector2<f64>,
+    a: Vector2<f64>,
+    e: Vector2<f64>,
+    t_num: f64,
+    max_m: f64,
+) -> Option<f64> {
     let den = cross(d, e);
     if den.abs() < 1e-12 {
         return None;
     }
-    let t = cross(a, e) / den;
-    let u = cross(a, d) / den;
+    let u_num = cross(a, d);
+    // Division-free rejection from the signs and magnitudes of the numerators (behind the
+    // origin, off either end, beyond `max_m`), conservative by a relative 1e-9, so every
+    // candidate left gets exactly the quotients and tests below.
+    let bound = den.abs() * (1.0 + 1e-9);
+    if t_num * den <= 0.0 || u_num * den < 0.0 || u_num.abs() > bound || t_num.abs() > max_m * bound
+    {
+        return None;
+    }
+    let t = t_num / den;
+    let u = u_num / den;
     (t > 1e-9 && t < max_m && (0.0..=1.0).contains(&u)).then_some(t)
 }
 

@@ -5,17 +5,53 @@
 
 use nalgebra::{Point2, Vector2};
 
-use crate::geometry::{Material, Scene, facing_normal, ray_circle, ray_segment, signed_area};
+use crate::geometry::{
+    Material, Scene, cross, facing_normal, ray_circle, ray_segment, ray_segment_from, signed_area,
+};
 
 /// A straight edge of the map.
 #[derive(Clone, Copy, Debug)]
 struct Edge {
     a: Point2<f64>,
     b: Point2<f64>,
+    /// `b − a`, m.
+    ab: Vector2<f64>,
+    /// |b − a|², m² (at least 1e-18: the projection's denominator).
+    len2: f64,
+    /// Unit normal (left of `a → b`), the ICP's surface normal.
+    normal: Vector2<f64>,
     /// Outward unit normal of a closed outline's edge (seen only from outside); `None` for a
     /// thin wall, seen from both sides.
     outward: Option<Vector2<f64>>,
     material: Material,
+}
+
+impl Edge {
+    fn new(
+        a: Point2<f64>,
+        b: Point2<f64>,
+        outward: Option<Vector2<f64>>,
+        material: Material,
+    ) -> Self {
+        let ab = b - a;
+        Self {
+            a,
+            b,
+            ab,
+            len2: ab.norm_squared().max(1e-18),
+            normal: Vector2::new(-ab.y, ab.x) / ab.norm().max(1e-18),
+            outward,
+            material,
+        }
+    }
+
+    /// Whether the edge is the back face of a closed outline seen from `rel_a` (its start
+    /// relative to the viewpoint): such an edge is never the first surface a ray from
+    /// outside meets.
+    #[inline]
+    fn back_face(&self, rel_a: Vector2<f64>) -> bool {
+        self.outward.is_some_and(|n| n.dot(&rel_a) >= 0.0)
+    }
 }
 
 /// A round obstacle of the map.
@@ -62,6 +98,9 @@ pub(crate) struct RadarMap {
     /// Lower-left corner of the grid, m.
     origin: Point2<f64>,
     cell_m: f64,
+    /// 1 / `cell_m`, 1/m (a point on a cell border may land in either neighbour: each
+    /// lists every primitive that can be nearest anywhere in its closed cell).
+    inv_cell: f64,
     nx: usize,
     ny: usize,
     /// CSR offsets into `items`, one per cell plus one.
@@ -70,11 +109,26 @@ pub(crate) struct RadarMap {
     items: Vec<u32>,
 }
 
+/// `x` rounded down, for |x| < 2⁶³ (an inline integer conversion: `f64::floor` is a libm
+/// call on baseline x86-64, and the fan needs several per primitive).
+#[inline]
+pub(crate) fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// `x` rounded up, for |x| < 2⁶³ (see [`floor`]).
+#[inline]
+fn ceil(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t < x { t + 1.0 } else { t }
+}
+
 /// Wraps an angle to (−π, π].
 #[inline]
 pub(crate) fn wrap_angle(a: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
-    let w = a - TAU * ((a + PI) / TAU).floor();
+    let w = a - TAU * floor((a + PI) / TAU);
     if w <= -PI { w + TAU } else { w }
 }
 
@@ -100,6 +154,9 @@ fn fast_atan2(y: f64, x: f64) -> f64 {
     if y < 0.0 { -r } else { r }
 }
 
+/// Margin of the fan's outer-ray culling, m (far above the rounding of the signed distances).
+const OUTSIDE_MARGIN_M: f64 = 1e-9;
+
 /// The fan: `rays` directions from `-half_fov` to `+half_fov` (sensor frame), one step apart.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Fan {
@@ -118,10 +175,8 @@ impl Fan {
     /// Rays whose azimuth may fall in `[lo, hi]` (sensor frame), with one ray of margin.
     #[inline]
     fn rays_in(&self, lo: f64, hi: f64) -> core::ops::Range<usize> {
-        let first = ((lo + self.half_fov_rad) / self.step_rad - 1.0)
-            .ceil()
-            .max(0.0);
-        let last = ((hi + self.half_fov_rad) / self.step_rad + 1.0).floor();
+        let first = ceil((lo + self.half_fov_rad) / self.step_rad - 1.0).max(0.0);
+        let last = floor((hi + self.half_fov_rad) / self.step_rad + 1.0);
         if last < 0.0 || first >= self.rays as f64 {
             return 0..0;
         }
@@ -136,12 +191,7 @@ impl RadarMap {
         let mut edges: Vec<Edge> = scene
             .segments
             .iter()
-            .map(|s| Edge {
-                a: s.a,
-                b: s.b,
-                outward: None,
-                material: s.material,
-            })
+            .map(|s| Edge::new(s.a, s.b, None, s.material))
             .collect();
         for p in &scene.polygons {
             let n = p.points.len();
@@ -153,12 +203,7 @@ impl RadarMap {
                 if len > 0.0 {
                     // Counter-clockwise outline: outward normal (e.y, −e.x).
                     let outward = Vector2::new(e.y, -e.x) * (orientation / len);
-                    edges.push(Edge {
-                        a,
-                        b,
-                        outward: Some(outward),
-                        material: p.material,
-                    });
+                    edges.push(Edge::new(a, b, Some(outward), p.material));
                 }
             }
         }
@@ -176,6 +221,7 @@ impl RadarMap {
             discs,
             origin: Point2::origin(),
             cell_m,
+            inv_cell: 1.0 / cell_m,
             nx: 0,
             ny: 0,
             offsets: vec![0],
@@ -192,9 +238,8 @@ impl RadarMap {
     /// Distance from `p` to primitive `k`, m.
     fn distance(&self, k: usize, p: Point2<f64>) -> f64 {
         if let Some(e) = self.edges.get(k) {
-            let ab = e.b - e.a;
-            let t = ((p - e.a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
-            (p - (e.a + ab * t)).norm()
+            let t = ((p - e.a).dot(&e.ab) / e.len2).clamp(0.0, 1.0);
+            (p - (e.a + e.ab * t)).norm()
         } else {
             let d = &self.discs[k - self.edges.len()];
             ((p - d.center).norm() - d.radius_m).abs()
@@ -229,30 +274,51 @@ impl RadarMap {
         self.cell_m = self
             .cell_m
             .max((extent.x * extent.y / f64::from(1u32 << 20)).sqrt());
+        self.inv_cell = 1.0 / self.cell_m;
         self.origin = lo - Vector2::repeat(margin);
         self.nx = (extent.x / self.cell_m).ceil() as usize;
         self.ny = (extent.y / self.cell_m).ceil() as usize;
         let half_diag = self.cell_m * core::f64::consts::SQRT_2 / 2.0;
-        let mut dist = vec![0.0; self.primitives()];
+        // A primitive farther than `gate_m + half_diag` from a cell's centre is never listed,
+        // nor can it change the bound below; its distance is computed only for centres inside
+        // its bounding box grown by that reach (and a hair for rounding).
+        let reach = Vector2::repeat(gate_m + half_diag + 1e-9);
+        let boxes: Vec<(Point2<f64>, Point2<f64>)> = self
+            .edges
+            .iter()
+            .map(|e| (e.a.inf(&e.b) - reach, e.a.sup(&e.b) + reach))
+            .chain(self.discs.iter().map(|d| {
+                let r = Vector2::repeat(d.radius_m);
+                (d.center - r - reach, d.center + r + reach)
+            }))
+            .collect();
+        // (primitive, distance) of the primitives whose box holds the cell centre, in order.
+        let mut dist: Vec<(usize, f64)> = Vec::with_capacity(self.primitives());
+        let mut row: Vec<usize> = Vec::with_capacity(self.primitives());
         self.offsets = Vec::with_capacity(self.nx * self.ny + 1);
         self.offsets.push(0);
         for iy in 0..self.ny {
+            let y = self.origin.y + (iy as f64 + 0.5) * self.cell_m;
+            row.clear();
+            row.extend((0..boxes.len()).filter(|&k| boxes[k].0.y <= y && y <= boxes[k].1.y));
             for ix in 0..self.nx {
                 let c = self.origin
                     + Vector2::new(
                         (ix as f64 + 0.5) * self.cell_m,
                         (iy as f64 + 0.5) * self.cell_m,
                     );
-                for (k, d) in dist.iter_mut().enumerate() {
-                    *d = self.distance(k, c);
-                }
-                let nearest = dist.iter().copied().fold(f64::INFINITY, f64::min);
+                dist.clear();
+                dist.extend(
+                    row.iter()
+                        .filter(|&&k| boxes[k].0.x <= c.x && c.x <= boxes[k].1.x)
+                        .map(|&k| (k, self.distance(k, c))),
+                );
+                let nearest = dist.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
                 let bound = (nearest + 2.0 * half_diag).min(gate_m + half_diag);
                 self.items.extend(
                     dist.iter()
-                        .enumerate()
-                        .filter(|&(_, &d)| d <= bound)
-                        .map(|(k, _)| k as u32),
+                        .filter(|&&(_, d)| d <= bound)
+                        .map(|&(k, _)| k as u32),
                 );
                 self.offsets.push(self.items.len() as u32);
             }
@@ -262,7 +328,7 @@ impl RadarMap {
     /// The map surface nearest to `p` within `gate_m`, if any.
     #[inline]
     pub(crate) fn nearest(&self, p: Point2<f64>, gate_m: f64) -> Option<Match> {
-        let rel = (p - self.origin) / self.cell_m;
+        let rel = (p - self.origin) * self.inv_cell;
         if !(rel.x >= 0.0 && rel.y >= 0.0) {
             return None;
         }
@@ -275,15 +341,13 @@ impl RadarMap {
         for &k in &self.items[self.offsets[cell] as usize..self.offsets[cell + 1] as usize] {
             let k = k as usize;
             let (d, m) = if let Some(e) = self.edges.get(k) {
-                let ab = e.b - e.a;
-                let t = ((p - e.a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
-                let q = e.a + ab * t;
-                let n = Vector2::new(-ab.y, ab.x) / ab.norm().max(1e-18);
+                let t = ((p - e.a).dot(&e.ab) / e.len2).clamp(0.0, 1.0);
+                let q = e.a + e.ab * t;
                 (
                     (p - q).norm(),
                     Match {
                         point: q,
-                        normal: n,
+                        normal: e.normal,
                     },
                 )
             } else {
@@ -318,16 +382,29 @@ impl RadarMap {
         hits: &mut [FanHit],
     ) {
         hits.fill(FanHit::NONE);
+        let (Some(&right), Some(&left)) = (dirs.first(), dirs.last()) else {
+            return;
+        };
+        // Signed distances from the fan's outer rays' lines (positive: outside the fan,
+        // which spans less than 180°); a primitive wholly outside one of them is skipped.
+        let outside = |p: Vector2<f64>| cross(left, p).max(-cross(right, p));
         let max2 = max_m * max_m;
         for e in &self.edges {
             let (ra, rb) = (e.a - origin, e.b - origin);
             let ab = rb - ra;
-            if e.outward.is_some_and(|n| n.dot(&ra) >= 0.0) {
-                continue; // back face of a closed outline
-            }
-            let t = (-ra.dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
-            if (ra + ab * t).norm_squared() > max2 {
+            if e.back_face(ra)
+                || (cross(left, ra) > OUTSIDE_MARGIN_M && cross(left, rb) > OUTSIDE_MARGIN_M)
+                || (cross(right, ra) < -OUTSIDE_MARGIN_M && cross(right, rb) < -OUTSIDE_MARGIN_M)
+            {
                 continue;
+            }
+            // Beyond range: only possible with an end beyond range (the closest point of a
+            // segment with both ends in range is in range).
+            if ra.norm_squared().max(rb.norm_squared()) > max2 {
+                let t = (-ra.dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
+                if (ra + ab * t).norm_squared() > max2 {
+                    continue;
+                }
             }
             let angle_a = fast_atan2(ra.y, ra.x);
             let aa = wrap_angle(angle_a - heading_rad);
@@ -339,8 +416,10 @@ impl RadarMap {
                 fan.rays_in(lo, lo + delta.abs())
             };
             let normal = facing_normal(ab, -ra);
+            let t_num = cross(ra, ab);
             for j in range {
-                if let Some(t) = ray_segment(dirs[j], ra, rb, hits[j].distance_m.min(max_m)) {
+                let limit = hits[j].distance_m.min(max_m);
+                if let Some(t) = ray_segment_from(dirs[j], ra, ab, t_num, limit) {
                     hits[j] = FanHit {
                         distance_m: t,
                         normal,
@@ -352,11 +431,16 @@ impl RadarMap {
         for d in &self.discs {
             let rc = d.center - origin;
             let dist = rc.norm();
-            if dist <= d.radius_m || dist - d.radius_m > max_m {
+            if dist <= d.radius_m
+                || dist - d.radius_m > max_m
+                || outside(rc) > d.radius_m + OUTSIDE_MARGIN_M
+            {
                 continue;
             }
             let centre = wrap_angle(fast_atan2(rc.y, rc.x) - heading_rad);
-            let half = (d.radius_m / dist).asin();
+            // tan of the half angle bounds it from above (asin x ≤ x/√(1 − x²)): a superset of
+            // the rays, without a libm asin per disc.
+            let half = d.radius_m / (dist * dist - d.radius_m * d.radius_m).sqrt();
             for j in fan.rays_in(centre - half, centre + half) {
                 if let Some(t) = ray_circle(dirs[j], rc, d.radius_m, hits[j].distance_m.min(max_m))
                 {
@@ -368,6 +452,46 @@ impl RadarMap {
                 }
             }
         }
+    }
+
+    /// The first surface along the unit ray `origin + t·dir`, `0 < t < max_m`, for an
+    /// `origin` outside every closed outline (so back faces are skipped): the same hit,
+    /// normal and material as [`crate::geometry::Geometry::ray_cast`] of the scene, with
+    /// the normal facing the origin.
+    pub(crate) fn ray_cast(
+        &self,
+        origin: Point2<f64>,
+        dir: Vector2<f64>,
+        max_m: f64,
+    ) -> Option<FanHit> {
+        let mut best: Option<FanHit> = None;
+        let mut limit = max_m;
+        for e in &self.edges {
+            let (ra, rb) = (e.a - origin, e.b - origin);
+            if e.back_face(ra) {
+                continue;
+            }
+            if let Some(t) = ray_segment(dir, ra, rb, limit) {
+                limit = t;
+                best = Some(FanHit {
+                    distance_m: t,
+                    normal: facing_normal(rb - ra, -ra),
+                    material: e.material,
+                });
+            }
+        }
+        for d in &self.discs {
+            let rc = d.center - origin;
+            if let Some(t) = ray_circle(dir, rc, d.radius_m, limit) {
+                limit = t;
+                best = Some(FanHit {
+                    distance_m: t,
+                    normal: (dir * t - rc) / d.radius_m,
+                    material: d.material,
+                });
+            }
+        }
+        best
     }
 }
 

@@ -19,10 +19,10 @@ use rand::RngExt;
 use rand_distr::{Exp1, StandardNormal};
 
 use crate::error::{SensorError, non_negative, positive, probability, require};
-use crate::geometry::{Geometry, Material, Scene};
+use crate::geometry::{Material, Scene};
 use crate::rng::{SensorRng, stream};
 use crate::truth::GroundTruth;
-use map::{Fan, FanHit, RadarMap};
+use map::{Fan, FanHit, RadarMap, floor};
 
 const SENSOR: &str = "awr1843";
 
@@ -239,16 +239,28 @@ struct PointNoise {
     azimuth_var_rad2: f64,
 }
 
+/// `x.powi(n)` out of line, so the optimizer keeps the product for the usual exponent 2
+/// instead of folding both branches back into the library call.
+#[cold]
+#[inline(never)]
+fn powi_cold(x: f64, n: i32) -> f64 {
+    x.powi(n)
+}
+
 /// A simulated AWR1843 with its own localization.
 #[derive(Clone, Debug)]
 pub struct Awr1843 {
     p: Awr1843Params,
     rng: SensorRng,
-    scene: Scene,
     map: RadarMap,
     fan: Fan,
     /// Sensor-frame unit direction of every ray.
     ray_dirs: Vec<Vector2<f64>>,
+    /// Per ray: (0.551 · azimuth resolution there)², rad² (the resolution widens as 1/cos φ
+    /// off boresight).
+    azimuth_crlb2: Vec<f64>,
+    /// Azimuth calibration floor², rad².
+    azimuth_floor2: f64,
     /// Linear reflectivity per material (index `Material as usize`).
     reflectivity: [f64; Material::ALL.len()],
     snr_1m: f64,
@@ -260,6 +272,9 @@ pub struct Awr1843 {
     prior_dirs: Vec<Vector2<f64>>,
     prior_hits: Vec<FanHit>,
     noise: Vec<PointNoise>,
+    /// (point index, linear SNR) of every direct point, its `snr_db` filled in at the end of
+    /// the cloud (merged returns keep the strongest).
+    direct_snr: Vec<(usize, f64)>,
     /// Prior: time, µs, position, velocity (world frame).
     prior: (u64, Vector2<f64>, Vector2<f64>),
 }
@@ -267,6 +282,9 @@ pub struct Awr1843 {
 impl Awr1843 {
     /// A radar seeing `map`, starting its localization at `start_position_m`; noise from
     /// the stream `"radar"` of `seed`.
+    // The scene is taken by value as before (callers hand it over); the radar keeps only
+    // its flattened map, ghosts included, so the scene itself is dropped here.
+    #[allow(clippy::needless_pass_by_value)]
     pub fn new(
         p: Awr1843Params,
         map: Scene,
@@ -287,17 +305,24 @@ impl Awr1843 {
             step_rad: 2.0 * half / (p.rays - 1) as f64,
             rays: p.rays,
         };
-        let ray_dirs = (0..p.rays)
+        let ray_dirs: Vec<Vector2<f64>> = (0..p.rays)
             .map(|j| Vector2::new(fan.azimuth(j).cos(), fan.azimuth(j).sin()))
+            .collect();
+        let azimuth_crlb2 = ray_dirs
+            .iter()
+            .map(|d| {
+                (CRLB_BIN_FACTOR * (p.azimuth_resolution_deg.to_radians() / d.x.max(0.2))).powi(2)
+            })
             .collect();
         let reflectivity =
             Material::ALL.map(|m| 10f64.powf(m.props().radar_reflectivity_db / 10.0));
         Ok(Self {
             rng: stream(seed, "radar"),
             map: RadarMap::new(&map, 0.1, p.icp_gate_m),
-            scene: map,
             fan,
             ray_dirs,
+            azimuth_crlb2,
+            azimuth_floor2: p.azimuth_floor_deg.to_radians().powi(2),
             reflectivity,
             snr_1m: 10f64.powf(p.snr_1m_db / 10.0),
             ln_pfa: p.false_alarm_probability.ln(),
@@ -306,6 +331,7 @@ impl Awr1843 {
             prior_dirs: vec![Vector2::zeros(); p.rays],
             prior_hits: vec![FanHit::NONE; p.rays],
             noise: Vec::new(),
+            direct_snr: Vec::new(),
             prior: (0, start_position_m.coords, Vector2::zeros()),
             p,
         })
@@ -314,9 +340,13 @@ impl Awr1843 {
     /// Linear SNR of a surface of `material` at `range_m` seen at `cos_incidence`.
     #[inline]
     fn snr(&self, material: Material, range_m: f64, cos_incidence: f64) -> f64 {
-        self.snr_1m
-            * self.reflectivity[material as usize]
-            * cos_incidence.powi(self.p.incidence_exponent)
+        // The default exponent 2 as a product (`powi` with a run-time exponent is a call).
+        let fall_off = if self.p.incidence_exponent == 2 {
+            cos_incidence * cos_incidence
+        } else {
+            powi_cold(cos_incidence, self.p.incidence_exponent)
+        };
+        self.snr_1m * self.reflectivity[material as usize] * fall_off
             / (range_m * range_m * range_m)
     }
 
@@ -335,26 +365,31 @@ impl Awr1843 {
         crate::round(v / bin) * bin
     }
 
-    /// Doppler as reported: noise, Doppler bins, wrap into [−v_max, v_max).
+    /// Doppler as reported: noise, Doppler bins, wrap into [−v_max, v_max); `sqrt_snr` is
+    /// the square root of the linear SNR.
     #[inline]
-    fn doppler(&mut self, radial_mps: f64, snr: f64) -> f64 {
+    fn doppler(&mut self, radial_mps: f64, sqrt_snr: f64) -> f64 {
         let dv = self.p.velocity_resolution_mps;
         let n: f64 = self.rng.sample(StandardNormal);
-        let v = Self::on_bins(radial_mps + CRLB_BIN_FACTOR * dv / snr.sqrt() * n, dv);
+        let v = Self::on_bins(radial_mps + CRLB_BIN_FACTOR * dv / sqrt_snr * n, dv);
         let span = 2.0 * self.p.max_velocity_mps;
-        v - span * ((v + self.p.max_velocity_mps) / span).floor()
+        v - span * floor((v + self.p.max_velocity_mps) / span)
     }
 
-    /// Range and azimuth as reported for a return at `range_m` on ray `ray`, linear `snr`.
+    /// Range and azimuth as reported for a return at `range_m` on ray `ray`, linear `snr`
+    /// (`sqrt_snr` its square root).
     #[inline]
-    fn measure(&mut self, range_m: f64, ray: usize, snr: f64) -> (f64, f64, PointNoise) {
+    fn measure(
+        &mut self,
+        range_m: f64,
+        ray: usize,
+        snr: f64,
+        sqrt_snr: f64,
+    ) -> (f64, f64, PointNoise) {
         let dr = self.p.range_resolution_m;
         let azimuth_rad = self.fan.azimuth(ray);
-        // Resolution widens as 1/cos φ off boresight (the ray's x component is cos φ).
-        let res = self.p.azimuth_resolution_deg.to_radians() / self.ray_dirs[ray].x.max(0.2);
-        let sigma_r = CRLB_BIN_FACTOR * dr / snr.sqrt();
-        let sigma_a2 =
-            self.p.azimuth_floor_deg.to_radians().powi(2) + (CRLB_BIN_FACTOR * res).powi(2) / snr;
+        let sigma_r = CRLB_BIN_FACTOR * dr / sqrt_snr;
+        let sigma_a2 = self.azimuth_floor2 + self.azimuth_crlb2[ray] / snr;
         let (n_r, n_a): (f64, f64) = (
             self.rng.sample(StandardNormal),
             self.rng.sample(StandardNormal),
@@ -400,6 +435,7 @@ impl Awr1843 {
         );
         let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays / 2);
         self.noise.clear();
+        self.direct_snr.clear();
         let mut last: Option<(usize, f64)> = None; // (ray, linear SNR) of the last direct point
         for j in 0..self.p.rays {
             let hit = self.hits[j];
@@ -413,9 +449,10 @@ impl Awr1843 {
                 continue;
             }
             let radial = -v_sensor.dot(&self.ray_dirs[j]);
-            let (range, azimuth, noise) = self.measure(hit.distance_m, j, snr);
-            let radial_mps = self.doppler(radial, snr);
-            let snr_db = 10.0 * snr.log10();
+            let sqrt_snr = snr.sqrt();
+            let (range, azimuth, noise) = self.measure(hit.distance_m, j, snr, sqrt_snr);
+            let radial_mps = self.doppler(radial, sqrt_snr);
+            let n_points = points.len();
             match (last, points.last_mut()) {
                 // Neighbouring ray in the same range bin: one resolution cell, one point.
                 (Some((lj, ls)), Some(prev))
@@ -426,16 +463,21 @@ impl Awr1843 {
                     prev.azimuth_rad += w * (azimuth - prev.azimuth_rad);
                     if snr > ls {
                         prev.radial_mps = radial_mps;
-                        prev.snr_db = snr_db;
+                        match self.direct_snr.last_mut() {
+                            Some(strongest) if strongest.0 + 1 == n_points => strongest.1 = snr,
+                            // The last point is the previous ray's ghost: it takes the SNR now.
+                            _ => prev.snr_db = 10.0 * snr.log10(),
+                        }
                     }
                     last = Some((j, snr.max(ls)));
                 }
                 _ => {
+                    self.direct_snr.push((points.len(), snr));
                     points.push(RadarPoint {
                         range_m: range,
                         azimuth_rad: azimuth,
                         radial_mps,
-                        snr_db,
+                        snr_db: 0.0, // filled in below, once the cell's strongest return is known
                         ghost: false,
                     });
                     self.noise.push(noise);
@@ -443,6 +485,9 @@ impl Awr1843 {
                 }
             }
             self.ghost(origin, d, hit, cos_inc, j, radial, &mut points);
+        }
+        for &(i, snr) in &self.direct_snr {
+            points[i].snr_db = 10.0 * snr.log10();
         }
         self.clutter(&mut points);
         self.localize(truth.t_us, imu_heading_rad, points)
@@ -473,7 +518,7 @@ impl Awr1843 {
         let bounce = d - hit.normal * (2.0 * d.dot(&hit.normal));
         let at = origin + d * hit.distance_m + hit.normal * 1e-6;
         let Some(second) = self
-            .scene
+            .map
             .ray_cast(at, bounce, self.p.max_range_m - hit.distance_m)
         else {
             return;
@@ -486,8 +531,9 @@ impl Awr1843 {
             return;
         }
         // The radar cannot tell a ghost from a surface: same noise model as a direct return.
-        let (range, azimuth, noise) = self.measure(total, ray, snr);
-        let radial_mps = self.doppler(radial, snr);
+        let sqrt_snr = snr.sqrt();
+        let (range, azimuth, noise) = self.measure(total, ray, snr, sqrt_snr);
+        let radial_mps = self.doppler(radial, sqrt_snr);
         points.push(RadarPoint {
             range_m: range,
             azimuth_rad: azimuth,
@@ -675,8 +721,7 @@ impl Awr1843 {
         );
         let last = self.p.rays - 1;
         for (p, keep) in points.iter().zip(inliers.iter_mut()) {
-            let j = ((p.azimuth_rad + self.fan.half_fov_rad) / self.fan.step_rad)
-                .round()
+            let j = crate::round((p.azimuth_rad + self.fan.half_fov_rad) / self.fan.step_rad)
                 .clamp(0.0, last as f64) as usize;
             let expected = self.prior_hits[j.saturating_sub(1)..=(j + 1).min(last)]
                 .iter()
