@@ -337,6 +337,38 @@ impl Dwm1001 {
         UwbMeasurement { ranges, fix }
     }
 
+    /// Weighted Gauss–Newton over the `used` (range, weight) pairs from `start`: the position,
+    /// the information matrix JᵀWJ and the χ² of the residuals (`None` when singular).
+    fn solve(
+        &self,
+        start: Vector2<f64>,
+        used: &[(&AnchorRange, f64)],
+    ) -> Option<(Vector2<f64>, Matrix2<f64>, f64)> {
+        let mut x = start;
+        let mut jtwj = Matrix2::zeros();
+        let mut chi2 = 0.0;
+        for _ in 0..10 {
+            jtwj = Matrix2::zeros();
+            let mut jtwr = Vector2::zeros();
+            chi2 = 0.0;
+            for &(r, w) in used {
+                let diff = x - self.anchors[r.anchor].coords;
+                let dist = diff.norm().max(1e-9);
+                let u = diff / dist;
+                let residual = dist - r.range_m;
+                jtwj += u * u.transpose() * w;
+                jtwr += u * (residual * w);
+                chi2 += w * residual * residual;
+            }
+            let step = jtwj.try_inverse()? * jtwr;
+            x -= step;
+            if step.norm_squared() < 1e-12 {
+                break;
+            }
+        }
+        Some((x, jtwj, chi2))
+    }
+
     /// The location engine: weighted Gauss–Newton least squares from the previous fix (or
     /// the anchors' centroid). Ranges the first-path power gap flags as NLOS are left out
     /// while three others remain, and otherwise weighted by `sigma_nlos_suspected_m`. The
@@ -360,30 +392,26 @@ impl Dwm1001 {
         if used.len() < 3 {
             return None;
         }
+        // Gauss–Newton from the previous fix and from the anchors' centroid, keeping the better
+        // fit: started from the previous fix alone, the engine can stay in a mirror-image
+        // minimum outside the room after one poorly conditioned fix (regression test
+        // `uwb_fix_does_not_stay_outside_the_room`).
         let centroid =
             self.anchors.iter().map(|a| a.coords).sum::<Vector2<f64>>() / self.anchors.len() as f64;
-        let mut x = self.last.map_or(centroid, |(_, p, _)| p);
-        let mut jtwj = Matrix2::zeros();
-        let mut chi2 = 0.0;
-        for _ in 0..10 {
-            jtwj = Matrix2::zeros();
-            let mut jtwr = Vector2::zeros();
-            chi2 = 0.0;
-            for &(r, w) in &used {
-                let diff = x - self.anchors[r.anchor].coords;
-                let dist = diff.norm().max(1e-9);
-                let u = diff / dist;
-                let residual = dist - r.range_m;
-                jtwj += u * u.transpose() * w;
-                jtwr += u * (residual * w);
-                chi2 += w * residual * residual;
+        let from_centroid = self.solve(centroid, &used);
+        let (x, jtwj, chi2) = match (
+            self.last.and_then(|(_, p, _)| self.solve(p, &used)),
+            from_centroid,
+        ) {
+            (Some(a), Some(b)) => {
+                if b.2 < a.2 - 1e-9 * (1.0 + a.2) {
+                    b
+                } else {
+                    a
+                }
             }
-            let step = jtwj.try_inverse()? * jtwr;
-            x -= step;
-            if step.norm_squared() < 1e-12 {
-                break;
-            }
-        }
+            (a, b) => a.or(b)?,
+        };
         if !(x.x.is_finite() && x.y.is_finite()) {
             return None;
         }

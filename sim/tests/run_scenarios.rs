@@ -155,3 +155,25 @@ fn asa_raises_radar_near_objects_and_both_rates_in_turns_and_saves_energy() {
     assert!(saving > 0.02, "saving {saving}");
     assert!(without_objects.energy.sensing_saving > saving);
 }
+
+#[test]
+fn uwb_fix_does_not_stay_outside_the_room() {
+    // This seed once left the UWB engine in a mirror minimum ≈3 m outside the 8 m room for
+    // 23 fixes after one three-range fix (IMU-UWB RMSE 2.17 m, max 8.4 m): Gauss–Newton only
+    // ever started from the previous fix.
+    let mut s = scenario("e2-straight-low");
+    s.seed = 4_547_867_001_170_753;
+    let outcome = run(&s, &mut []).unwrap();
+    let imu_uwb = outcome
+        .summary
+        .estimators
+        .iter()
+        .find(|e| e.name == "imu_uwb")
+        .unwrap();
+    assert!(imu_uwb.rmse_m < 0.6, "IMU-UWB RMSE {} m", imu_uwb.rmse_m);
+    assert!(
+        imu_uwb.max_error_m < 2.0,
+        "IMU-UWB max error {} m",
+        imu_uwb.max_error_m
+    );
+}
