@@ -9,6 +9,7 @@ use feel_fusion::{ImuSample, TimeUs};
 use feel_sensors::GroundTruth;
 use feel_sensors::radar::RadarFrame;
 use feel_sensors::uwb::UwbMeasurement;
+use nalgebra::Vector2;
 
 use crate::runner::{ObserveError, Observer, TickView};
 
@@ -185,18 +186,15 @@ impl Observer for SamplesWriter {
             ))?;
         }
         if let Some(f) = &m.fix {
-            self.uwb.line(format_args!(
-                "{},{},{:.4},{:.4},{:.4},{:.4},{:.6},{:.6},{}\n",
+            let fields = FixFields(
                 f.t_us,
                 f.t_meas_us,
-                f.position_m.x,
-                f.position_m.y,
-                f.velocity_mps.x,
-                f.velocity_mps.y,
-                f.position_var_m2.x,
-                f.position_var_m2.y,
-                m.ranges.len()
-            ))?;
+                f.position_m,
+                f.velocity_mps,
+                f.position_var_m2,
+            );
+            self.uwb
+                .line(format_args!("{fields},{}\n", m.ranges.len()))?;
         }
         Ok(())
     }
@@ -220,16 +218,15 @@ impl Observer for SamplesWriter {
             ))?;
         }
         if let Some(f) = &frame.fix {
-            self.radar.line(format_args!(
-                "{},{},{:.4},{:.4},{:.4},{:.4},{:.6},{:.6},{},{}\n",
+            let fields = FixFields(
                 f.t_us,
                 f.t_meas_us,
-                f.position_m.x,
-                f.position_m.y,
-                f.velocity_mps.x,
-                f.velocity_mps.y,
-                f.position_var_m2.x,
-                f.position_var_m2.y,
+                f.position_m,
+                f.velocity_mps,
+                f.position_var_m2,
+            );
+            self.radar.line(format_args!(
+                "{fields},{},{}\n",
                 frame
                     .nearest_m
                     .map_or_else(String::new, |d| format!("{d:.3}")),
@@ -250,6 +247,20 @@ impl Observer for SamplesWriter {
             file.commit()?;
         }
         Ok(())
+    }
+}
+
+/// The columns a UWB and a radar fix share: `t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y`.
+struct FixFields(TimeUs, TimeUs, Vector2<f64>, Vector2<f64>, Vector2<f64>);
+
+impl std::fmt::Display for FixFields {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Self(t_us, t_meas_us, p, v, var) = self;
+        write!(
+            f,
+            "{t_us},{t_meas_us},{:.4},{:.4},{:.4},{:.4},{:.6},{:.6}",
+            p.x, p.y, v.x, v.y, var.x, var.y
+        )
     }
 }
 
