@@ -205,3 +205,109 @@ fn check_describes_worlds_and_scenarios() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(text(&out.stdout).to_lowercase().contains("scenario"));
 }
+
+#[test]
+fn bad_batch_and_sweep_arguments_exit_2_with_a_message() {
+    let dir = temp_dir("bad-batch");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let scenario = "scenarios/e1-straight-low.ron";
+    let cases: [(&[&str], &str); 3] = [
+        (&["batch", "--out", out], "SCENARIOS"),
+        (&["batch", scenario, "--shard", "3/2", "--out", out], "3/2"),
+        (
+            &["batch", scenario, "--seeds", "0", "--out", out],
+            "--seeds 0",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = feel(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            text(&o.stderr).contains(needle),
+            "{args:?}: {}",
+            text(&o.stderr)
+        );
+    }
+    let sweep = dir.join("sweep.ron");
+    std::fs::write(
+        &sweep,
+        "Sweep(\n    name: \"x\",\n    scenarios: [\"../s.ron\"],\n    seedz: 2,\n)\n",
+    )
+    .unwrap();
+    let o = feel(&["sweep", sweep.to_str().unwrap(), "--out", out]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(err.contains("sweep.ron") && err.contains("seedz"), "{err}");
+}
+
+#[test]
+fn a_batch_killed_with_sigkill_resumes_to_the_same_rows() {
+    let dir = temp_dir("kill");
+    let (killed, fresh) = (dir.join("killed"), dir.join("fresh"));
+    let batch = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "batch",
+            "scenarios/e1-straight-low.ron",
+            "--seeds",
+            "6",
+            "--threads",
+            "1",
+        ];
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        args.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let mut child = Command::new(env!("CARGO_BIN_EXE_feel"))
+        .args(batch(&killed, &[]))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill (SIGKILL) as soon as the first job's result is on disk.
+    let jobs = killed.join("jobs");
+    let finished = |dir: &Path| {
+        std::fs::read_dir(dir).map_or(0, |d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                .count()
+        })
+    };
+    let started = std::time::Instant::now();
+    while finished(&jobs) == 0 && started.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    let kept = finished(&jobs);
+    assert!(
+        (1..6).contains(&kept),
+        "{kept} jobs finished before the kill"
+    );
+
+    let resumed = Command::new(env!("CARGO_BIN_EXE_feel"))
+        .args(batch(&killed, &["--resume"]))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+    let stdout = text(&resumed.stdout);
+    assert!(
+        stdout.contains(&format!("{} already done", kept)),
+        "{stdout}"
+    );
+    let uninterrupted = Command::new(env!("CARGO_BIN_EXE_feel"))
+        .args(batch(&fresh, &[]))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(uninterrupted.status.success());
+    for file in ["runs.csv", "summary.csv", "summary.md"] {
+        assert_eq!(
+            std::fs::read(killed.join(file)).unwrap(),
+            std::fs::read(fresh.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+}
