@@ -293,10 +293,7 @@ fn a_batch_killed_with_sigkill_resumes_to_the_same_rows() {
         .unwrap();
     assert!(resumed.status.success(), "{}", text(&resumed.stderr));
     let stdout = text(&resumed.stdout);
-    assert!(
-        stdout.contains(&format!("{} already done", kept)),
-        "{stdout}"
-    );
+    assert!(stdout.contains(&format!("{kept} already done")), "{stdout}");
     let uninterrupted = Command::new(env!("CARGO_BIN_EXE_feel"))
         .args(batch(&fresh, &[]))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
