@@ -27,7 +27,7 @@ use crate::{RunSummary, Scenario, load_scenario};
 /// (≈550 s simulated). Measured on this 2-core machine with the real runner in the test
 /// profile (workspace opt-level 1), 2 threads: 1 seed 5.8 s, 10 seeds 77.6 s (≈7.8 s per
 /// seed), so 8 seeds take ≈62 s — under the 2-minute goal with room for a slower runner;
-/// a release build is faster (`cargo test -p feel-sim --test paper_real -- --ignored`).
+/// a release build is faster (`cargo test -p feel-sim --test integration paper_real -- --ignored`).
 pub const DEFAULT_SEEDS: u32 = 8;
 
 /// One point of a run's time series (for Fig. 6), taken every few ms of simulated time.

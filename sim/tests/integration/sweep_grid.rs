@@ -3,18 +3,16 @@
 //! committed sweep files, and bad sweep files.
 #![allow(clippy::unwrap_used, reason = "tests: a failed setup is a failed test")]
 
-mod sweep_support;
-
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use crate::sweep_support::{assert_png, column, fake_run, read_csv, scenarios_dir, scratch};
 use feel_sim::batch::job_seed;
 use feel_sim::load_scenario;
 use feel_sim::sweep::{Setting, SweepError, load_sweep, pareto_front, recommend, run_sweep};
 use proptest::prelude::*;
-use sweep_support::{assert_png, column, fake_run, read_csv, scenarios_dir, scratch};
 
 /// Brute force: i is non-dominated iff no j is ≤ in both and < in one.
 fn brute_front(points: &[(f64, f64)]) -> Vec<usize> {
@@ -192,16 +190,16 @@ fn sweep_writes_points_front_and_recommendation() {
     // Mean RMSE over the seeds: the noise-free value plus the mean seed offset.
     let mean_noise: f64 = expected
         .iter()
-        .map(|&s| sweep_support::noise(s))
+        .map(|&s| crate::sweep_support::noise(s))
         .sum::<f64>()
         / 3.0;
     let p = &report.points[cheapest];
-    let (u, r) = sweep_support::rates(&{
+    let (u, r) = crate::sweep_support::rates(&{
         let mut s = load_scenario(&scenarios_dir().join("asa-demo.ron")).unwrap();
         p.setting.apply(&mut s);
         s
     });
-    assert!((p.rmse.mean - (sweep_support::rmse_at(u, r) + mean_noise)).abs() < 1e-12);
+    assert!((p.rmse.mean - (crate::sweep_support::rmse_at(u, r) + mean_noise)).abs() < 1e-12);
 
     // The recommended block pastes into a scenario file, and it loads to that setting; so do
     // the blocks of an ASA and of a fixed-rate point.

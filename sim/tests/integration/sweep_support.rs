@@ -1,7 +1,6 @@
 //! A deterministic stand-in for the simulator, shared by the sweep and paper tests: the RMSE
 //! falls exponentially with the UWB and radar rates (paper §IV-B, Fig. 5), the energy comes
 //! from the real power model, and a small seed-dependent offset stands for run-to-run noise.
-#![allow(dead_code, reason = "each test file uses a part of the support module")]
 #![allow(
     clippy::unwrap_used,
     reason = "test helpers: a failed setup is a failed test"

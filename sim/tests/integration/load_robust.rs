@@ -1,6 +1,6 @@
 //! The loaders never panic: random bytes and random mutations of the shipped files give
 //! `Ok` or an error value. CI runs the default case count; for the full run
-//! `PROPTEST_CASES=100000 cargo test -p feel-sim --no-default-features --release --test load_robust`.
+//! `PROPTEST_CASES=100000 cargo test -p feel-sim --no-default-features --release --test integration load_robust`.
 
 // Helpers outside #[test] functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]

@@ -3,17 +3,15 @@
 //! model, the outputs, bad characterization files.
 #![allow(clippy::unwrap_used, reason = "tests: a failed setup is a failed test")]
 
-mod sweep_support;
-
 use std::fs;
 
+use crate::sweep_support::{
+    A_M, B_R_M, B_U_M, TAU_R_HZ, TAU_U_HZ, assert_png, fake_run, scenarios_dir, scratch,
+};
 use feel_sensors::power::PowerModel;
 use feel_sim::load_scenario;
 use feel_sim::sweep::characterize::{PAPER_RADAR_HZ, PAPER_TOLERANCE_M, PAPER_UWB_HZ};
 use feel_sim::sweep::{CharacterizeSpec, characterize, load_characterize, threshold_rate};
-use sweep_support::{
-    A_M, B_R_M, B_U_M, TAU_R_HZ, TAU_U_HZ, assert_png, fake_run, scenarios_dir, scratch,
-};
 
 /// The closed-form threshold of RMSE(f) = a + b e^(−f/τ) against f_max: the curve is within
 /// `tol` of RMSE(f_max) for f > f* = −τ ln(tol/b + e^(−f_max/τ)); γ is the lowest listed
@@ -102,9 +100,9 @@ fn characterization_finds_gamma_saving_and_a_pasteable_block() {
         "{text}"
     );
 
-    let (header, rows) = sweep_support::read_csv(&dir.join("characterize.csv"));
+    let (header, rows) = crate::sweep_support::read_csv(&dir.join("characterize.csv"));
     assert_eq!(rows.len(), PAPER_UWB_HZ.len() + PAPER_RADAR_HZ.len());
-    let power = sweep_support::column(&header, &rows, "sensing_power_w_mean");
+    let power = crate::sweep_support::column(&header, &rows, "sensing_power_w_mean");
     // The first row is f_u = 1 Hz at f_r = 130 Hz.
     assert!((power[0] - m.sensing_w(1.0, 130.0)).abs() < 1e-12);
     assert_png(&dir.join("fig5.png"));

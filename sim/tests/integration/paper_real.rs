@@ -1,14 +1,12 @@
 //! `feel paper` on the real runner (ignored by default: minutes in a debug build). Measures
 //! the wall time of the paper reproduction: `cargo test -p feel-sim --release --test
-//! paper_real -- --ignored --nocapture`.
+//! integration paper_real -- --ignored --nocapture`.
 #![allow(clippy::unwrap_used, reason = "tests: a failed setup is a failed test")]
-
-mod sweep_support;
 
 use std::time::Instant;
 
+use crate::sweep_support::{scenarios_dir, scratch};
 use feel_sim::paper::{paper, simulate, simulate_traced};
-use sweep_support::{scenarios_dir, scratch};
 
 #[test]
 #[ignore = "runs the real simulator: minutes in a debug build"]

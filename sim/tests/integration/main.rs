@@ -1,0 +1,18 @@
+//! The simulator's integration tests, in one binary: each test binary links the physics and
+//! viewer stacks, so one link instead of fifteen saves minutes and gigabytes per build.
+
+mod batch_outputs;
+mod load_anchor_hull;
+mod load_errors;
+mod load_files;
+mod load_robust;
+mod paper_real;
+mod paper_report;
+mod record_rrd_verify;
+mod run_faults;
+mod run_scenarios;
+mod sweep_characterize;
+mod sweep_grid;
+mod sweep_support;
+mod vehicle_drive;
+mod vehicle_motor;
