@@ -152,7 +152,9 @@ impl RunSummary {
             out,
             "           at maximum rates {:.2} J: saving {:.1} %; mean sensing power {:.3} W",
             en.fixed_rate_sensing_j,
-            en.sensing_saving * 100.0,
+            // Rounded to the printed 0.1 % first, and + 0.0: a saving of −1e-12 is "0.0", not
+            // "-0.0".
+            (en.sensing_saving * 1000.0).round() / 10.0 + 0.0,
             en.mean_sensing_power_w
         );
         let _ = writeln!(

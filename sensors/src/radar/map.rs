@@ -1,7 +1,7 @@
-//! The radar's view of the map, built once: the scene flattened into edges and discs, a fan
-//! caster that intersects the whole ray fan with each primitive over the rays it subtends
-//! (no per-ray search structure), and a uniform grid of candidate primitives for the ICP's
-//! point-to-surface association.
+//! The radar's view of the map, built once: the scene flattened into edges and discs, and a fan
+//! caster that intersects the whole ray fan with each primitive over the rays it subtends (no
+//! per-ray search structure). The same cast serves the simulated returns and the map match's
+//! association (each point is paired with the surface its own ray meets).
 
 use nalgebra::{Point2, Vector2};
 
@@ -14,12 +14,6 @@ use crate::geometry::{
 struct Edge {
     a: Point2<f64>,
     b: Point2<f64>,
-    /// `b − a`, m.
-    ab: Vector2<f64>,
-    /// |b − a|², m² (at least 1e-18: the projection's denominator).
-    len2: f64,
-    /// Unit normal (left of `a → b`), the ICP's surface normal.
-    normal: Vector2<f64>,
     /// Outward unit normal of a closed outline's edge (seen only from outside); `None` for a
     /// thin wall, seen from both sides.
     outward: Option<Vector2<f64>>,
@@ -33,13 +27,9 @@ impl Edge {
         outward: Option<Vector2<f64>>,
         material: Material,
     ) -> Self {
-        let ab = b - a;
         Self {
             a,
             b,
-            ab,
-            len2: ab.norm_squared().max(1e-18),
-            normal: Vector2::new(-ab.y, ab.x) / ab.norm().max(1e-18),
             outward,
             material,
         }
@@ -71,6 +61,8 @@ pub(crate) struct FanHit {
     pub normal: Vector2<f64>,
     /// Material hit.
     pub material: Material,
+    /// Which primitive of the map was hit (edges first, then discs; `u32::MAX`: none).
+    pub surface: u32,
 }
 
 impl FanHit {
@@ -78,35 +70,15 @@ impl FanHit {
         distance_m: f64::INFINITY,
         normal: Vector2::new(0.0, 0.0),
         material: Material::Concrete,
+        surface: u32::MAX,
     };
 }
 
-/// A map surface point matched to a measured point: closest point and unit normal.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Match {
-    /// Closest surface point, m.
-    pub point: Point2<f64>,
-    /// Unit normal of the surface there.
-    pub normal: Vector2<f64>,
-}
-
-/// Flattened map with its association grid.
+/// The flattened map.
 #[derive(Clone, Debug)]
 pub(crate) struct RadarMap {
     edges: Vec<Edge>,
     discs: Vec<Disc>,
-    /// Lower-left corner of the grid, m.
-    origin: Point2<f64>,
-    cell_m: f64,
-    /// 1 / `cell_m`, 1/m (a point on a cell border may land in either neighbour: each
-    /// lists every primitive that can be nearest anywhere in its closed cell).
-    inv_cell: f64,
-    nx: usize,
-    ny: usize,
-    /// CSR offsets into `items`, one per cell plus one.
-    offsets: Vec<u32>,
-    /// Primitive indices: `< edges.len()` an edge, else a disc.
-    items: Vec<u32>,
 }
 
 /// `x` rounded down, for |x| < 2⁶³ (an inline integer conversion: `f64::floor` is a libm
@@ -185,9 +157,8 @@ impl Fan {
 }
 
 impl RadarMap {
-    /// Flattens `scene`; the grid stores, per cell of `cell_m`, every primitive that can be
-    /// the nearest one to a point of the cell and lie within `gate_m` of it.
-    pub(crate) fn new(scene: &Scene, cell_m: f64, gate_m: f64) -> Self {
+    /// Flattens `scene`.
+    pub(crate) fn new(scene: &Scene) -> Self {
         let mut edges: Vec<Edge> = scene
             .segments
             .iter()
@@ -216,158 +187,7 @@ impl RadarMap {
                 material: c.material,
             })
             .collect();
-        let mut map = Self {
-            edges,
-            discs,
-            origin: Point2::origin(),
-            cell_m,
-            inv_cell: 1.0 / cell_m,
-            nx: 0,
-            ny: 0,
-            offsets: vec![0],
-            items: vec![],
-        };
-        map.build_grid(gate_m);
-        map
-    }
-
-    fn primitives(&self) -> usize {
-        self.edges.len() + self.discs.len()
-    }
-
-    /// Distance from `p` to primitive `k`, m.
-    fn distance(&self, k: usize, p: Point2<f64>) -> f64 {
-        if let Some(e) = self.edges.get(k) {
-            let t = ((p - e.a).dot(&e.ab) / e.len2).clamp(0.0, 1.0);
-            (p - (e.a + e.ab * t)).norm()
-        } else {
-            let d = &self.discs[k - self.edges.len()];
-            ((p - d.center).norm() - d.radius_m).abs()
-        }
-    }
-
-    fn build_grid(&mut self, gate_m: f64) {
-        let points = self
-            .edges
-            .iter()
-            .flat_map(|e| [e.a, e.b])
-            .chain(self.discs.iter().flat_map(|d| {
-                [
-                    d.center - Vector2::repeat(d.radius_m),
-                    d.center + Vector2::repeat(d.radius_m),
-                ]
-            }));
-        let (mut lo, mut hi) = (
-            Point2::new(f64::INFINITY, f64::INFINITY),
-            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-        );
-        for p in points {
-            lo = lo.inf(&p);
-            hi = hi.sup(&p);
-        }
-        if self.primitives() == 0 {
-            return;
-        }
-        let margin = gate_m + self.cell_m;
-        // At most 2^20 cells: a coarser grid for a huge map.
-        let extent = hi - lo + Vector2::repeat(2.0 * margin);
-        self.cell_m = self
-            .cell_m
-            .max((extent.x * extent.y / f64::from(1u32 << 20)).sqrt());
-        self.inv_cell = 1.0 / self.cell_m;
-        self.origin = lo - Vector2::repeat(margin);
-        self.nx = (extent.x / self.cell_m).ceil() as usize;
-        self.ny = (extent.y / self.cell_m).ceil() as usize;
-        let half_diag = self.cell_m * core::f64::consts::SQRT_2 / 2.0;
-        // A primitive farther than `gate_m + half_diag` from a cell's centre is never listed,
-        // nor can it change the bound below; its distance is computed only for centres inside
-        // its bounding box grown by that reach (and a hair for rounding).
-        let reach = Vector2::repeat(gate_m + half_diag + 1e-9);
-        let boxes: Vec<(Point2<f64>, Point2<f64>)> = self
-            .edges
-            .iter()
-            .map(|e| (e.a.inf(&e.b) - reach, e.a.sup(&e.b) + reach))
-            .chain(self.discs.iter().map(|d| {
-                let r = Vector2::repeat(d.radius_m);
-                (d.center - r - reach, d.center + r + reach)
-            }))
-            .collect();
-        // (primitive, distance) of the primitives whose box holds the cell centre, in order.
-        let mut dist: Vec<(usize, f64)> = Vec::with_capacity(self.primitives());
-        let mut row: Vec<usize> = Vec::with_capacity(self.primitives());
-        self.offsets = Vec::with_capacity(self.nx * self.ny + 1);
-        self.offsets.push(0);
-        for iy in 0..self.ny {
-            let y = self.origin.y + (iy as f64 + 0.5) * self.cell_m;
-            row.clear();
-            row.extend((0..boxes.len()).filter(|&k| boxes[k].0.y <= y && y <= boxes[k].1.y));
-            for ix in 0..self.nx {
-                let c = self.origin
-                    + Vector2::new(
-                        (ix as f64 + 0.5) * self.cell_m,
-                        (iy as f64 + 0.5) * self.cell_m,
-                    );
-                dist.clear();
-                dist.extend(
-                    row.iter()
-                        .filter(|&&k| boxes[k].0.x <= c.x && c.x <= boxes[k].1.x)
-                        .map(|&k| (k, self.distance(k, c))),
-                );
-                let nearest = dist.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
-                let bound = (nearest + 2.0 * half_diag).min(gate_m + half_diag);
-                self.items.extend(
-                    dist.iter()
-                        .filter(|&&(_, d)| d <= bound)
-                        .map(|&(k, _)| k as u32),
-                );
-                self.offsets.push(self.items.len() as u32);
-            }
-        }
-    }
-
-    /// The map surface nearest to `p` within `gate_m`, if any.
-    #[inline]
-    pub(crate) fn nearest(&self, p: Point2<f64>, gate_m: f64) -> Option<Match> {
-        let rel = (p - self.origin) * self.inv_cell;
-        if !(rel.x >= 0.0 && rel.y >= 0.0) {
-            return None;
-        }
-        let (ix, iy) = (rel.x as usize, rel.y as usize);
-        if ix >= self.nx || iy >= self.ny {
-            return None;
-        }
-        let cell = iy * self.nx + ix;
-        let mut best: Option<(f64, Match)> = None;
-        for &k in &self.items[self.offsets[cell] as usize..self.offsets[cell + 1] as usize] {
-            let k = k as usize;
-            let (d, m) = if let Some(e) = self.edges.get(k) {
-                let t = ((p - e.a).dot(&e.ab) / e.len2).clamp(0.0, 1.0);
-                let q = e.a + e.ab * t;
-                (
-                    (p - q).norm(),
-                    Match {
-                        point: q,
-                        normal: e.normal,
-                    },
-                )
-            } else {
-                let disc = &self.discs[k - self.edges.len()];
-                let v = p - disc.center;
-                let r = v.norm().max(1e-12);
-                let n = v / r;
-                (
-                    (r - disc.radius_m).abs(),
-                    Match {
-                        point: disc.center + n * disc.radius_m,
-                        normal: n,
-                    },
-                )
-            };
-            if d <= gate_m && best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, m));
-            }
-        }
-        best.map(|(_, m)| m)
+        Self { edges, discs }
     }
 
     /// Casts the whole fan from `origin` at `heading_rad` into `hits` (one per ray, reset
@@ -389,7 +209,8 @@ impl RadarMap {
         // which spans less than 180°); a primitive wholly outside one of them is skipped.
         let outside = |p: Vector2<f64>| cross(left, p).max(-cross(right, p));
         let max2 = max_m * max_m;
-        for e in &self.edges {
+        let disc_ids = self.edges.len() as u32..;
+        for (e, surface) in self.edges.iter().zip(0u32..) {
             let (ra, rb) = (e.a - origin, e.b - origin);
             let ab = rb - ra;
             if e.back_face(ra)
@@ -424,11 +245,12 @@ impl RadarMap {
                         distance_m: t,
                         normal,
                         material: e.material,
+                        surface,
                     };
                 }
             }
         }
-        for d in &self.discs {
+        for (d, surface) in self.discs.iter().zip(disc_ids) {
             let rc = d.center - origin;
             let dist = rc.norm();
             if dist <= d.radius_m
@@ -448,6 +270,7 @@ impl RadarMap {
                         distance_m: t,
                         normal: (dirs[j] * t - rc) / d.radius_m,
                         material: d.material,
+                        surface,
                     };
                 }
             }
@@ -466,7 +289,7 @@ impl RadarMap {
     ) -> Option<FanHit> {
         let mut best: Option<FanHit> = None;
         let mut limit = max_m;
-        for e in &self.edges {
+        for (e, surface) in self.edges.iter().zip(0u32..) {
             let (ra, rb) = (e.a - origin, e.b - origin);
             if e.back_face(ra) {
                 continue;
@@ -477,10 +300,11 @@ impl RadarMap {
                     distance_m: t,
                     normal: facing_normal(rb - ra, -ra),
                     material: e.material,
+                    surface,
                 });
             }
         }
-        for d in &self.discs {
+        for (d, surface) in self.discs.iter().zip(self.edges.len() as u32..) {
             let rc = d.center - origin;
             if let Some(t) = ray_circle(dir, rc, d.radius_m, limit) {
                 limit = t;
@@ -488,6 +312,7 @@ impl RadarMap {
                     distance_m: t,
                     normal: (dir * t - rc) / d.radius_m,
                     material: d.material,
+                    surface,
                 });
             }
         }
@@ -534,7 +359,7 @@ mod tests {
     fn fan_matches_scene_ray_cast() {
         // Second method: the generic per-ray cast of `Scene` must agree with the fan.
         let s = scene();
-        let map = RadarMap::new(&s, 0.2, 0.5);
+        let map = RadarMap::new(&s);
         let fan = Fan {
             half_fov_rad: 60f64.to_radians(),
             step_rad: 1f64.to_radians(),
@@ -570,22 +395,6 @@ mod tests {
                     }
                     None => assert!(h.distance_m.is_infinite()),
                 }
-            }
-        }
-    }
-
-    #[test]
-    fn nearest_matches_brute_force() {
-        let s = scene();
-        let map = RadarMap::new(&s, 0.2, 0.5);
-        for i in 0..400 {
-            let p = Point2::new(0.02 * i as f64, 0.013 * i as f64 + 0.1);
-            let brute = (0..map.primitives())
-                .map(|k| map.distance(k, p))
-                .fold(f64::INFINITY, f64::min);
-            match map.nearest(p, 0.5) {
-                Some(m) => assert!(((m.point - p).norm() - brute).abs() < 1e-9, "{p}"),
-                None => assert!(brute > 0.5, "{p}: {brute}"),
             }
         }
     }

@@ -69,8 +69,15 @@ pub struct Awr1843Params {
     pub ransac_threshold_mps: f64,
     /// ICP iterations of the map match.
     pub icp_iterations: usize,
-    /// ICP association gate of the first iteration, m (halved from the second on).
+    /// ICP gate on a point's distance from its surface in the first iteration, m (halved
+    /// from the second on): farther points are ghosts or objects the map lacks.
     pub icp_gate_m: f64,
+    /// Widest first-iteration gate, m: after each frame without a fix the gate doubles, up
+    /// to this, so a match that lost track can find the map again.
+    pub recovery_gate_m: f64,
+    /// σ of the IMU heading the match takes as exact, °: its effect on the position (the
+    /// cloud turns about the sensor) is added to the fix's covariance.
+    pub heading_sigma_deg: f64,
     /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
     /// match returns the prior with this σ along directions the map does not constrain.
     pub prior_sigma_m: f64,
@@ -105,6 +112,8 @@ impl Default for Awr1843Params {
             ransac_threshold_mps: 0.12,
             icp_iterations: 6,
             icp_gate_m: 0.5,
+            recovery_gate_m: 2.0,
+            heading_sigma_deg: 1.0,
             prior_sigma_m: 1.0,
             map_sigma_m: 0.02,
             min_match_points: 4,
@@ -139,6 +148,7 @@ impl Awr1843Params {
             ("max_velocity_mps", self.max_velocity_mps),
             ("ransac_threshold_mps", self.ransac_threshold_mps),
             ("icp_gate_m", self.icp_gate_m),
+            ("recovery_gate_m", self.recovery_gate_m),
             ("prior_sigma_m", self.prior_sigma_m),
             ("map_sigma_m", self.map_sigma_m),
             (
@@ -150,6 +160,7 @@ impl Awr1843Params {
         }
         for (field, value) in [
             ("azimuth_floor_deg", self.azimuth_floor_deg),
+            ("heading_sigma_deg", self.heading_sigma_deg),
             ("clutter_per_frame", self.clutter_per_frame),
         ] {
             non_negative(SENSOR, field, value)?;
@@ -268,15 +279,20 @@ pub struct Awr1843 {
     // Per-frame scratch.
     world_dirs: Vec<Vector2<f64>>,
     hits: Vec<FanHit>,
-    /// The fan cast from the prior pose, for the visibility test of the match.
-    prior_dirs: Vec<Vector2<f64>>,
-    prior_hits: Vec<FanHit>,
+    /// World-frame ray directions at the IMU heading, and the fan cast along them from the
+    /// match's current estimate, for its association.
+    match_dirs: Vec<Vector2<f64>>,
+    estimate_hits: Vec<FanHit>,
+    /// (normal, residual m, variance m²) of every pair of the match's last iteration.
+    pairs: Vec<(Vector2<f64>, f64, f64)>,
     noise: Vec<PointNoise>,
     /// (point index, linear SNR) of every direct point, its `snr_db` filled in at the end of
     /// the cloud (merged returns keep the strongest).
     direct_snr: Vec<(usize, f64)>,
     /// Prior: time, µs, position, velocity (world frame).
     prior: (u64, Vector2<f64>, Vector2<f64>),
+    /// Frames in a row without a position fix (widens the match's gate).
+    frames_lost: u32,
 }
 
 impl Awr1843 {
@@ -318,7 +334,7 @@ impl Awr1843 {
             Material::ALL.map(|m| 10f64.powf(m.props().radar_reflectivity_db / 10.0));
         Ok(Self {
             rng: stream(seed, "radar"),
-            map: RadarMap::new(&map, 0.1, p.icp_gate_m),
+            map: RadarMap::new(&map),
             fan,
             ray_dirs,
             azimuth_crlb2,
@@ -328,11 +344,13 @@ impl Awr1843 {
             ln_pfa: p.false_alarm_probability.ln(),
             world_dirs: vec![Vector2::zeros(); p.rays],
             hits: vec![FanHit::NONE; p.rays],
-            prior_dirs: vec![Vector2::zeros(); p.rays],
-            prior_hits: vec![FanHit::NONE; p.rays],
+            match_dirs: vec![Vector2::zeros(); p.rays],
+            estimate_hits: vec![FanHit::NONE; p.rays],
+            pairs: Vec::new(),
             noise: Vec::new(),
             direct_snr: Vec::new(),
             prior: (0, start_position_m.coords, Vector2::zeros()),
+            frames_lost: 0,
             p,
         })
     }
@@ -413,9 +431,10 @@ impl Awr1843 {
     /// RANSAC over point pairs rejects clutter, least squares over the inliers gives `v` and
     /// its covariance, rotated to the world with `imu_heading_rad`. Position: the prior
     /// (previous fix propagated with the velocity) is refined by point-to-surface ICP over the
-    /// inliers with the heading fixed to the IMU's; the covariance is the inverse of the
-    /// match's information plus the prior's weak `prior_sigma_m`, so directions the map does
-    /// not constrain (a bare corridor's axis) come back with variance ≈ prior_sigma_m².
+    /// inliers with the heading fixed to the IMU's (see `match_map`); the covariance is the
+    /// inverse of the match's information plus the prior's weak `prior_sigma_m`, so
+    /// directions the map does not constrain (a bare corridor's axis, a lone end wall's
+    /// width) come back with variance ≈ prior_sigma_m², plus the heading's share.
     /// Nearest: the range of the nearest inlier point.
     pub fn frame(&mut self, truth: &GroundTruth, imu_heading_rad: f64) -> RadarFrame {
         let origin = truth.position_m;
@@ -674,8 +693,12 @@ impl Awr1843 {
         let (t0, p0, v0) = self.prior;
         let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
         let prior = p0 + velocity.unwrap_or(v0) * dt;
-        let usable = self.visible(prior, heading, &rot, &points, inliers);
-        let matched = self.match_map(prior, &rot, &points, &dirs, &usable);
+        let matched = self.match_map(prior, heading, &rot, &points, &dirs, &inliers);
+        self.frames_lost = if matched.is_some() {
+            0
+        } else {
+            self.frames_lost.saturating_add(1)
+        };
         let v_world = velocity.unwrap_or(v0);
         let position = matched.map_or(prior, |(x, _)| x);
         self.prior = (t_us, position, v_world);
@@ -697,107 +720,122 @@ impl Awr1843 {
         }
     }
 
-    /// Marks which of the `inliers` the map can explain: a point farther than the first map
-    /// surface along its ray (seen from the prior pose, ±1 ray for the azimuth noise) by more
-    /// than the gate is a multipath ghost and is left out of the match.
-    fn visible(
+    /// Point-to-surface ICP of the translation with the heading fixed, from `prior`, over
+    /// the points marked in `use_point`; returns the position and its covariance, `None` with
+    /// too few pairs.
+    ///
+    /// Projective association: each point is paired with the surface its own ray meets when
+    /// the fan is cast from the current estimate (of that ray and its two neighbours, for the
+    /// azimuth noise, the surface nearest the point). Pairing by the nearest surface instead
+    /// takes end-wall points near a corner for side-wall points once the side wall is out of
+    /// view, and pulls the fix across. A point farther from its surface than the gate is a
+    /// multipath ghost (beyond it) or an object the map lacks (short of it) and is left out.
+    /// Each iteration solves the linear point-to-line problem exactly; the fan is recast only
+    /// while the estimate still moves by a centimetre or more.
+    fn match_map(
         &mut self,
         prior: Vector2<f64>,
         heading: f64,
         rot: &Rotation2<f64>,
         points: &[RadarPoint],
-        mut inliers: Vec<bool>,
-    ) -> Vec<bool> {
-        for (w, d) in self.prior_dirs.iter_mut().zip(&self.ray_dirs) {
-            *w = rot * d;
-        }
-        self.map.cast_fan(
-            Point2::from(prior),
-            heading,
-            &self.fan,
-            &self.prior_dirs,
-            self.p.max_range_m,
-            &mut self.prior_hits,
-        );
-        let last = self.p.rays - 1;
-        for (p, keep) in points.iter().zip(inliers.iter_mut()) {
-            let j = crate::round((p.azimuth_rad + self.fan.half_fov_rad) / self.fan.step_rad)
-                .clamp(0.0, last as f64) as usize;
-            let expected = self.prior_hits[j.saturating_sub(1)..=(j + 1).min(last)]
-                .iter()
-                .map(|h| h.distance_m)
-                .fold(f64::NEG_INFINITY, f64::max);
-            if p.range_m > expected + self.p.icp_gate_m {
-                *keep = false;
-            }
-        }
-        inliers
-    }
-
-    /// Point-to-surface ICP of the translation with the heading fixed, from `prior`; returns
-    /// the position and its covariance, `None` with too few matched points.
-    fn match_map(
-        &self,
-        prior: Vector2<f64>,
-        rot: &Rotation2<f64>,
-        points: &[RadarPoint],
         dirs: &[Vector2<f64>],
         use_point: &[bool],
     ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
-        // World-frame offsets of the points from the sensor, and their radial unit vectors.
-        let offsets: Vec<(Vector2<f64>, Vector2<f64>)> = points
-            .iter()
-            .zip(dirs)
-            .map(|(p, d)| (rot * d * p.range_m, rot * d))
-            .collect();
         let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
         let map_var = self.p.map_sigma_m.powi(2);
+        let heading_var = self.p.heading_sigma_deg.to_radians().powi(2);
+        let last_ray = self.p.rays - 1;
+        let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
+            .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
+        for (w, d) in self.match_dirs.iter_mut().zip(&self.ray_dirs) {
+            *w = rot * d;
+        }
         let mut x = prior;
         let mut result = None;
-        for k in 0..self.p.icp_iterations {
-            let gate = if k == 0 {
-                self.p.icp_gate_m
-            } else {
-                0.5 * self.p.icp_gate_m
-            };
-            let (mut info, mut grad, mut chi2, mut m) =
-                (Matrix2::zeros(), Vector2::zeros(), 0.0, 0usize);
-            for (((p, noise), &(offset, radial)), _) in points
+        for _ in 0..self.p.icp_iterations {
+            self.map.cast_fan(
+                Point2::from(x),
+                heading,
+                &self.fan,
+                &self.match_dirs,
+                self.p.max_range_m,
+                &mut self.estimate_hits,
+            );
+            // Information, gradient and the residuals' sensitivity to the heading.
+            let (mut info, mut grad, mut tilt) =
+                (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
+            self.pairs.clear();
+            for (((p, noise), d), _) in points
                 .iter()
                 .zip(&self.noise)
-                .zip(&offsets)
+                .zip(dirs)
                 .zip(use_point)
                 .filter(|(_, u)| **u)
             {
-                let world = Point2::from(x + offset);
-                let Some(hit) = self.map.nearest(world, gate) else {
+                let radial = rot * d;
+                let offset = radial * p.range_m;
+                let j = crate::round((p.azimuth_rad + self.fan.half_fov_rad) / self.fan.step_rad)
+                    .clamp(0.0, last_ray as f64) as usize;
+                // The point's ray and its neighbours must meet one surface: a point at a
+                // corner or an edge could lie on either side of it, and pairing it with the
+                // side the estimate favours would only reinforce the estimate's error.
+                let candidates = j.saturating_sub(1)..=(j + 1).min(last_ray);
+                let surface = self.estimate_hits[j].surface;
+                if surface == u32::MAX
+                    || candidates
+                        .clone()
+                        .any(|c| self.estimate_hits[c].surface != surface)
+                {
+                    continue;
+                }
+                // Residual along each candidate's normal (they differ on a disc); the
+                // smallest wins.
+                let Some((n, e)) = candidates
+                    .map(|c| {
+                        let hit = &self.estimate_hits[c];
+                        let n = hit.normal;
+                        (n, n.dot(&(offset - self.match_dirs[c] * hit.distance_m)))
+                    })
+                    .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                else {
                     continue;
                 };
-                let n = hit.normal;
-                let e = n.dot(&(world - hit.point));
+                if e.abs() > gate {
+                    continue;
+                }
                 let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
                 let var = n.dot(&radial).powi(2) * noise.range_var_m2
                     + cross_n * cross_n * p.range_m * p.range_m * noise.azimuth_var_rad2
                     + map_var;
                 info += n * n.transpose() / var;
                 grad += n * (e / var);
-                chi2 += e * e / var;
-                m += 1;
+                // d e / d heading = n · (offset turned by 90°).
+                tilt += n * (n.dot(&Vector2::new(-offset.y, offset.x)) / var);
+                self.pairs.push((n, e, var));
             }
-            let h = info + prior_info;
-            let cov = h.try_inverse()?;
+            let cov = (info + prior_info).try_inverse()?;
             let step = -(cov * (grad + prior_info * (x - prior)));
             x += step;
+            let m = self.pairs.len();
             result = (m >= self.p.min_match_points).then(|| {
-                // Inflate by the normalized residual when the model is optimistic.
+                let chi2: f64 = self
+                    .pairs
+                    .iter()
+                    .map(|(n, e, var)| (e + n.dot(&step)).powi(2) / var)
+                    .sum();
+                // Inflated by the normalized residual when the model is optimistic; the
+                // heading's share: the solution moves by −cov·tilt per radian of heading.
+                let turn = cov * tilt;
                 (
                     x,
-                    cov * (chi2 / (m.saturating_sub(2).max(1)) as f64).max(1.0),
+                    cov * (chi2 / (m.saturating_sub(2).max(1)) as f64).max(1.0)
+                        + turn * turn.transpose() * heading_var,
                 )
             });
-            if step.norm_squared() < 1e-8 && k >= 1 {
+            if step.norm_squared() < 1e-4 {
                 break;
             }
+            gate = (0.5 * gate).max(0.5 * self.p.icp_gate_m);
         }
         result
     }

@@ -212,14 +212,15 @@ fn doppler_ego_velocity_error_falls_with_speed() {
     assert!(slow < 0.05 && fast < 0.05, "{slow} {fast}");
 }
 
-/// RMS position error of the radar's fixes along a straight drive through `scene`.
-fn drive_rmse(
+/// Every frame of a straight drive through `scene` at 1.11 m/s and 130 Hz from `from`, with
+/// the truth it saw (the IMU heading exact).
+fn drive(
     scene: Scene,
     from: (f64, f64),
     heading: f64,
     frames: u64,
     seed: u64,
-) -> (f64, Option<Matrix2<f64>>) {
+) -> Vec<(GroundTruth, RadarFrame)> {
     let mut radar = Awr1843::new(
         Awr1843Params::default(),
         scene,
@@ -227,25 +228,94 @@ fn drive_rmse(
         seed,
     )
     .unwrap();
-    let (mut sum, mut n, mut last_cov) = (0.0, 0, None);
-    for k in 0..frames {
-        let s = 1.11 * k as f64 / 130.0;
-        let truth = moving(
-            from.0 + s * heading.cos(),
-            from.1 + s * heading.sin(),
-            heading,
-            1.11,
-            k * 1_000_000 / 130,
-        );
-        let frame = radar.frame(&truth, heading);
-        if let Some(fix) = frame.fix {
-            sum += (fix.position_m - truth.position_m.coords).norm_squared();
-            n += 1;
-        }
-        last_cov = frame.position_cov_m2;
-    }
+    (0..frames)
+        .map(|k| {
+            let s = 1.11 * k as f64 / 130.0;
+            let truth = moving(
+                from.0 + s * heading.cos(),
+                from.1 + s * heading.sin(),
+                heading,
+                1.11,
+                k * 1_000_000 / 130,
+            );
+            let frame = radar.frame(&truth, heading);
+            (truth, frame)
+        })
+        .collect()
+}
+
+/// RMS position error of the radar's fixes along a straight drive (see [`drive`]), and the
+/// last frame's position covariance.
+fn drive_rmse(
+    scene: Scene,
+    from: (f64, f64),
+    heading: f64,
+    frames: u64,
+    seed: u64,
+) -> (f64, Option<Matrix2<f64>>) {
+    let run = drive(scene, from, heading, frames, seed);
+    let errors: Vec<f64> = run
+        .iter()
+        .filter_map(|(truth, frame)| {
+            let fix = frame.fix.as_ref()?;
+            Some((fix.position_m - truth.position_m.coords).norm_squared())
+        })
+        .collect();
+    let n = errors.len();
     assert!(n as f64 > 0.9 * frames as f64, "only {n} fixes");
-    ((sum / n as f64).sqrt(), last_cov)
+    let last_cov = run.last().and_then(|(_, frame)| frame.position_cov_m2);
+    ((errors.iter().sum::<f64>() / n as f64).sqrt(), last_cov)
+}
+
+#[test]
+fn end_wall_alone_constrains_only_the_axis() {
+    // Up to the end wall of an empty 12 m × 8 m room along y = 4: past x = 12 − 4/tan 60° ≈
+    // 9.7 m the side walls leave the ±60° fan, only the end wall is seen. Its points near the
+    // corners must not be taken for side-wall points (that pulls the fix across), and the
+    // covariance must say that y is no longer measured: from then on y keeps the error of the
+    // last fix that measured it, within that fix's 3σ, and x stays measured.
+    for seed in 1..=5 {
+        let run = drive(room(12.0, 8.0), (1.5, 4.0), 0.0, 1100, seed);
+        let fixes: Vec<_> = run
+            .iter()
+            .map(|(truth, frame)| {
+                let fix = frame.fix.unwrap();
+                (
+                    truth.position_m,
+                    fix.position_m,
+                    frame.position_cov_m2.unwrap(),
+                )
+            })
+            .collect();
+        let first_alone = fixes.iter().position(|(t, _, _)| t.x > 10.0).unwrap();
+        let last_sigma_y = fixes[..first_alone]
+            .iter()
+            .rev()
+            .find(|(_, _, cov)| cov[(1, 1)] < 0.1)
+            .map(|(_, _, cov)| cov[(1, 1)].sqrt())
+            .unwrap();
+        let (t0, x0, _) = fixes[first_alone];
+        let handed_over = x0.y - t0.y;
+        assert!(
+            handed_over.abs() < 3.0 * last_sigma_y,
+            "seed {seed}: y off by {handed_over} m, σ {last_sigma_y}"
+        );
+        for (truth, fix, cov) in &fixes[first_alone..] {
+            let across = fix.y - truth.y;
+            assert!(
+                (across - handed_over).abs() < 0.03,
+                "seed {seed}: y pulled from {handed_over} to {across} at x {}",
+                truth.x
+            );
+            assert!(
+                (fix.x - truth.x).abs() < 0.1,
+                "seed {seed}: x {} at {}",
+                fix.x,
+                truth.x
+            );
+            assert!(cov[(1, 1)] > 100.0 * cov[(0, 0)], "seed {seed}: {cov}");
+        }
+    }
 }
 
 #[test]
@@ -328,4 +398,83 @@ fn invalid_rays_is_an_error() {
         Awr1843::new(p, Scene::default(), Point2::origin(), 1),
         Err(SensorError::InvalidParameter { field: "rays", .. })
     ));
+}
+
+/// Mean normalized estimation error squared (2 dof: 2 when the covariance is honest) of the
+/// fixes in the cluttered room with the IMU heading `heading_error_deg` off, for a radar that
+/// assumes `heading_sigma_deg`.
+fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
+    let p = Awr1843Params {
+        heading_sigma_deg,
+        ..Awr1843Params::default()
+    };
+    let mut radar = Awr1843::new(p, cluttered(), Point2::new(1.5, 4.0), 7).unwrap();
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 0..520u64 {
+        let truth = moving(
+            1.5 + 1.11 * k as f64 / 130.0,
+            4.0,
+            0.0,
+            1.11,
+            k * 1_000_000 / 130,
+        );
+        let frame = radar.frame(&truth, heading_error_deg.to_radians());
+        if let (Some(fix), Some(cov)) = (frame.fix, frame.position_cov_m2) {
+            let e = fix.position_m - truth.position_m.coords;
+            sum += (e.transpose() * cov.try_inverse().unwrap() * e)[(0, 0)];
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn covariance_covers_the_heading_error() {
+    // A 1° heading error turns the cloud about the sensor: points 5 m away move 9 cm. With
+    // the heading's share in the covariance the errors are as consistent with it as with an
+    // exact heading; without, they are far outside it.
+    let exact = heading_error_nees(0.0, 0.0);
+    let honest = heading_error_nees(1.0, 1.0);
+    let blind = heading_error_nees(1.0, 0.0);
+    eprintln!("NEES: exact heading {exact}, 1° off with σ 1° {honest}, without {blind}");
+    assert!(honest < 1.25 * exact, "{honest} vs {exact}");
+    assert!(blind > 2.0 * exact, "{blind} vs {exact}");
+}
+
+#[test]
+fn a_lost_match_finds_the_map_again() {
+    // The radar starts believing it is about 2 m from where it is, beyond the 0.5 m gate: the
+    // gate widens frame by frame until the walls and furniture pull the fix back. (ICP is
+    // local: from farther away, or with furniture between, it may settle elsewhere.)
+    let error_after_1s = |recovery_gate_m: f64, start: (f64, f64)| {
+        let p = Awr1843Params {
+            recovery_gate_m,
+            ..Awr1843Params::default()
+        };
+        let mut radar = Awr1843::new(p, cluttered(), Point2::new(start.0, start.1), 3).unwrap();
+        let mut last_error = f64::INFINITY;
+        for k in 0..130u64 {
+            let truth = moving(
+                1.5 + 1.11 * k as f64 / 130.0,
+                4.0,
+                0.0,
+                1.11,
+                k * 1_000_000 / 130,
+            );
+            let frame = radar.frame(&truth, 0.0);
+            last_error = frame.fix.map_or(f64::INFINITY, |f| {
+                (f.position_m - truth.position_m.coords).norm()
+            });
+        }
+        last_error
+    };
+    for start in [(3.0, 5.0), (3.5, 4.0)] {
+        let recovered = error_after_1s(2.0, start);
+        let stuck = error_after_1s(0.5, start);
+        assert!(recovered < 0.1, "from {start:?}: {recovered} m");
+        assert!(
+            stuck > 0.5,
+            "from {start:?} the 0.5 m gate alone recovered: {stuck} m"
+        );
+    }
 }
