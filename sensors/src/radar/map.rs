@@ -107,7 +107,7 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
 /// atan2 within 2.1e-4 rad (polynomial of atan on [0, 1]); only used to find which rays
 /// of the fan a primitive covers, with a margin of one ray.
 #[inline]
-fn fast_atan2(y: f64, x: f64) -> f64 {
+pub(crate) fn fast_atan2(y: f64, x: f64) -> f64 {
     use core::f64::consts::{FRAC_PI_2, PI};
     let (ax, ay) = (x.abs(), y.abs());
     let (mn, mx) = if ax > ay { (ay, ax) } else { (ax, ay) };

@@ -26,6 +26,10 @@ use map::{Fan, FanHit, RadarMap, floor};
 
 const SENSOR: &str = "awr1843";
 
+/// Distance within which a second return must confirm the nearest one before it counts as an
+/// obstacle for ASA, m (five range bins).
+const NEAREST_CONFIRM_M: f64 = 0.2;
+
 /// Cramér–Rao factor of single-tone frequency estimation in FFT bins: √12/(2π) per
 /// √(post-FFT SNR) (Kay, "Fundamentals of Statistical Signal Processing I", §3.11).
 const CRLB_BIN_FACTOR: f64 = 0.551;
@@ -258,6 +262,120 @@ fn powi_cold(x: f64, n: i32) -> f64 {
     x.powi(n)
 }
 
+/// A map surface as the match sees it along one ray: a point on it, m, its unit normal, and
+/// which primitive it is (`u32::MAX`: the ray meets nothing).
+#[derive(Clone, Copy, Debug)]
+struct SurfaceLine {
+    point: Vector2<f64>,
+    normal: Vector2<f64>,
+    surface: u32,
+}
+
+/// The fan cast from `origin` at `heading_rad` for the match's association, one
+/// [`SurfaceLine`] per ray. It is reused while the estimate stays within
+/// [`SurfaceCache::REUSE_M`] and [`SurfaceCache::REUSE_RAD`] of where it was cast: a point is
+/// then paired through its bearing from `origin`, so only occlusion edges move, by millimetres.
+#[derive(Clone, Debug)]
+struct SurfaceCache {
+    origin: Vector2<f64>,
+    heading_rad: f64,
+    /// Whether the lines were ever cast.
+    valid: bool,
+    dirs: Vec<Vector2<f64>>,
+    hits: Vec<FanHit>,
+    lines: Vec<SurfaceLine>,
+}
+
+impl SurfaceCache {
+    /// Largest move of the estimate before the fan is recast, m.
+    const REUSE_M: f64 = 0.05;
+    /// Largest turn before the fan is recast, rad (2°: the fan's edges still cover the view).
+    const REUSE_RAD: f64 = 0.035;
+
+    fn new(rays: usize) -> Self {
+        Self {
+            origin: Vector2::zeros(),
+            heading_rad: 0.0,
+            valid: false,
+            dirs: vec![Vector2::zeros(); rays],
+            hits: vec![FanHit::NONE; rays],
+            lines: vec![
+                SurfaceLine {
+                    point: Vector2::zeros(),
+                    normal: Vector2::zeros(),
+                    surface: u32::MAX,
+                };
+                rays
+            ],
+        }
+    }
+
+    /// Whether the cached cast still serves an estimate at `x`, `heading_rad`.
+    fn covers(&self, x: Vector2<f64>, heading_rad: f64) -> bool {
+        self.valid
+            && (x - self.origin).norm_squared() < Self::REUSE_M * Self::REUSE_M
+            && map::wrap_angle(heading_rad - self.heading_rad).abs() < Self::REUSE_RAD
+    }
+
+    /// Casts the fan of `ray_dirs` (sensor frame) from `x` at `heading_rad`.
+    fn cast(
+        &mut self,
+        map: &RadarMap,
+        fan: &Fan,
+        ray_dirs: &[Vector2<f64>],
+        max_range_m: f64,
+        x: Vector2<f64>,
+        heading_rad: f64,
+    ) {
+        let rot = Rotation2::new(heading_rad);
+        for (w, d) in self.dirs.iter_mut().zip(ray_dirs) {
+            *w = rot * d;
+        }
+        map.cast_fan(
+            Point2::from(x),
+            heading_rad,
+            fan,
+            &self.dirs,
+            max_range_m,
+            &mut self.hits,
+        );
+        for ((line, hit), d) in self.lines.iter_mut().zip(&self.hits).zip(&self.dirs) {
+            *line = SurfaceLine {
+                point: x + d * hit.distance_m.min(max_range_m),
+                normal: hit.normal,
+                surface: hit.surface,
+            };
+        }
+        (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
+    }
+
+    /// The line point `world` is paired with: of the ray through it (seen from `origin`)
+    /// and that ray's two neighbours, which must all meet one surface, the line nearest
+    /// the point, as (normal, signed distance m). `None`: outside the fan, nothing there, or
+    /// a corner or an edge, where the point could lie on either side and pairing it with
+    /// the side the estimate favours would only reinforce the estimate's error.
+    fn pair(&self, fan: &Fan, world: Vector2<f64>) -> Option<(Vector2<f64>, f64)> {
+        let rel = world - self.origin;
+        let bearing = map::wrap_angle(map::fast_atan2(rel.y, rel.x) - self.heading_rad);
+        let j = crate::round((bearing + fan.half_fov_rad) / fan.step_rad);
+        let last = fan.rays - 1;
+        if !(0.0..=last as f64).contains(&j) {
+            return None;
+        }
+        let j = j as usize;
+        let candidates = &self.lines[j.saturating_sub(1)..=(j + 1).min(last)];
+        let surface = self.lines[j].surface;
+        if surface == u32::MAX || candidates.iter().any(|c| c.surface != surface) {
+            return None;
+        }
+        // The candidates' normals differ on a disc; the nearest line wins.
+        candidates
+            .iter()
+            .map(|c| (c.normal, c.normal.dot(&(world - c.point))))
+            .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    }
+}
+
 /// A simulated AWR1843 with its own localization.
 #[derive(Clone, Debug)]
 pub struct Awr1843 {
@@ -279,10 +397,11 @@ pub struct Awr1843 {
     // Per-frame scratch.
     world_dirs: Vec<Vector2<f64>>,
     hits: Vec<FanHit>,
-    /// World-frame ray directions at the IMU heading, and the fan cast along them from the
-    /// match's current estimate, for its association.
-    match_dirs: Vec<Vector2<f64>>,
-    estimate_hits: Vec<FanHit>,
+    /// The surfaces the match pairs points with.
+    surfaces: SurfaceCache,
+    /// Unit direction of every point in the sensor frame, and which are Doppler inliers.
+    point_dirs: Vec<Vector2<f64>>,
+    inliers: Vec<bool>,
     /// (normal, residual m, variance m²) of every pair of the match's last iteration.
     pairs: Vec<(Vector2<f64>, f64, f64)>,
     noise: Vec<PointNoise>,
@@ -344,8 +463,9 @@ impl Awr1843 {
             ln_pfa: p.false_alarm_probability.ln(),
             world_dirs: vec![Vector2::zeros(); p.rays],
             hits: vec![FanHit::NONE; p.rays],
-            match_dirs: vec![Vector2::zeros(); p.rays],
-            estimate_hits: vec![FanHit::NONE; p.rays],
+            surfaces: SurfaceCache::new(p.rays),
+            point_dirs: Vec::new(),
+            inliers: Vec::new(),
             pairs: Vec::new(),
             noise: Vec::new(),
             direct_snr: Vec::new(),
@@ -413,10 +533,9 @@ impl Awr1843 {
             self.rng.sample(StandardNormal),
         );
         let range = Self::on_bins(range_m + sigma_r * n_r, dr).max(dr);
-        let azimuth = azimuth_rad + sigma_a2.sqrt() * n_a;
         (
             range,
-            azimuth,
+            azimuth_rad + sigma_a2.sqrt() * n_a,
             PointNoise {
                 range_var_m2: sigma_r * sigma_r + dr * dr / 12.0,
                 azimuth_var_rad2: sigma_a2,
@@ -435,7 +554,7 @@ impl Awr1843 {
     /// inverse of the match's information plus the prior's weak `prior_sigma_m`, so
     /// directions the map does not constrain (a bare corridor's axis, a lone end wall's
     /// width) come back with variance ≈ prior_sigma_m², plus the heading's share.
-    /// Nearest: the range of the nearest inlier point.
+    /// Nearest: the range of the nearest inlier point a second one confirms (see `nearest`).
     pub fn frame(&mut self, truth: &GroundTruth, imu_heading_rad: f64) -> RadarFrame {
         let origin = truth.position_m;
         let heading = truth.heading_rad;
@@ -577,9 +696,10 @@ impl Awr1843 {
                 self.rng.sample(Exp1),
             );
             let dr = self.p.range_resolution_m;
+            let azimuth_rad = (2.0 * a - 1.0) * self.fan.half_fov_rad;
             points.push(RadarPoint {
                 range_m: Self::on_bins(dr + r * (self.p.max_range_m - dr), dr),
-                azimuth_rad: (2.0 * a - 1.0) * self.fan.half_fov_rad,
+                azimuth_rad,
                 radial_mps: Self::on_bins(
                     (2.0 * v - 1.0) * self.p.max_velocity_mps,
                     self.p.velocity_resolution_mps,
@@ -597,14 +717,18 @@ impl Awr1843 {
         }
     }
 
-    /// Ego-velocity by RANSAC + least squares: `(v, covariance, inlier mask)` in the sensor
-    /// frame, `None` with fewer than three consistent points.
+    /// Ego-velocity by RANSAC + least squares: `(v, covariance)` in the sensor frame and the
+    /// inlier mask in `inliers`; `None` (and every point an inlier) with fewer than three
+    /// consistent points.
     fn ego_velocity(
         &mut self,
         points: &[RadarPoint],
         dirs: &[Vector2<f64>],
-    ) -> Option<(Vector2<f64>, Matrix2<f64>, Vec<bool>)> {
+        inliers: &mut Vec<bool>,
+    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
         let n = points.len();
+        inliers.clear();
+        inliers.resize(n, true);
         if n < 3 {
             return None;
         }
@@ -635,65 +759,70 @@ impl Awr1843 {
                 }
             }
         }
-        let inliers: Vec<bool> = dirs
+        for ((k, u), p) in inliers.iter_mut().zip(dirs).zip(points) {
+            *k = (p.radial_mps + u.dot(&best.1)).abs() <= thr;
+        }
+        let (mut ata, mut atb, mut m) = (Matrix2::zeros(), Vector2::zeros(), 0usize);
+        for ((u, p), _) in dirs
             .iter()
             .zip(points)
-            .map(|(u, p)| (p.radial_mps + u.dot(&best.1)).abs() <= thr)
-            .collect();
-        let (mut ata, mut atb, mut m) = (Matrix2::zeros(), Vector2::zeros(), 0usize);
-        for ((u, p), _) in dirs.iter().zip(points).zip(&inliers).filter(|(_, k)| **k) {
+            .zip(inliers.iter())
+            .filter(|(_, k)| **k)
+        {
             ata += u * u.transpose();
             atb -= u * p.radial_mps;
             m += 1;
         }
         if m < 3 {
+            inliers.fill(true);
             return None;
         }
-        let inv = ata.try_inverse()?;
+        let Some(inv) = ata.try_inverse() else {
+            inliers.fill(true);
+            return None;
+        };
         let v = inv * atb;
         let rss: f64 = dirs
             .iter()
             .zip(points)
-            .zip(&inliers)
+            .zip(inliers.iter())
             .filter(|(_, k)| **k)
             .map(|((u, p), _)| (p.radial_mps + u.dot(&v)).powi(2))
             .sum();
         // Residual variance, at least the Doppler-bin quantization variance Δv²/12.
         let s2 = (rss / (m - 2).max(1) as f64).max(self.p.velocity_resolution_mps.powi(2) / 12.0);
-        Some((v, inv * s2, inliers))
+        Some((v, inv * s2))
     }
 
     /// Ego-velocity, map match and nearest distance for the cloud `points`.
     fn localize(&mut self, t_us: u64, heading: f64, points: Vec<RadarPoint>) -> RadarFrame {
         let rot = Rotation2::new(heading);
-        // Unit direction of every point in the sensor frame.
-        let dirs: Vec<Vector2<f64>> = points
-            .iter()
-            .map(|p| Vector2::new(p.azimuth_rad.cos(), p.azimuth_rad.sin()))
-            .collect();
-        let ego = self.ego_velocity(&points, &dirs);
-        let (velocity, velocity_cov, inliers) = match ego {
-            Some((v, c, mask)) => {
+        let (mut dirs, mut inliers) = (
+            core::mem::take(&mut self.point_dirs),
+            core::mem::take(&mut self.inliers),
+        );
+        dirs.clear();
+        dirs.extend(points.iter().map(|p| {
+            let (sin, cos) = p.azimuth_rad.sin_cos();
+            Vector2::new(cos, sin)
+        }));
+        let (velocity, velocity_cov) = match self.ego_velocity(&points, &dirs, &mut inliers) {
+            Some((v, c)) => {
                 let r = rot.matrix();
-                (Some(rot * v), r * c * r.transpose(), mask)
+                (Some(rot * v), r * c * r.transpose())
             }
             None => (
                 None,
                 Matrix2::identity() * self.p.unknown_velocity_var_m2ps2,
-                vec![true; points.len()],
             ),
         };
-        let nearest_m = points
-            .iter()
-            .zip(&inliers)
-            .filter(|(_, k)| **k)
-            .map(|(p, _)| p.range_m)
-            .reduce(f64::min);
+        let nearest_m = Self::nearest(&points, &dirs, &inliers);
 
         let (t0, p0, v0) = self.prior;
         let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
         let prior = p0 + velocity.unwrap_or(v0) * dt;
         let matched = self.match_map(prior, heading, &rot, &points, &dirs, &inliers);
+        (self.point_dirs, self.inliers) = (dirs, inliers);
         self.frames_lost = if matched.is_some() {
             0
         } else {
@@ -720,18 +849,39 @@ impl Awr1843 {
         }
     }
 
+    /// ASA's d: the range of the nearest Doppler inlier that a second inlier confirms within
+    /// [`NEAREST_CONFIRM_M`]. Surfaces give clusters of returns; a lone false alarm that
+    /// happens to pass the Doppler test (about 1 in 20 at rest) is no obstacle.
+    fn nearest(points: &[RadarPoint], dirs: &[Vector2<f64>], inliers: &[bool]) -> Option<f64> {
+        let at = |i: usize| dirs[i] * points[i].range_m;
+        let mut floor_m = f64::NEG_INFINITY;
+        loop {
+            // The nearest inlier beyond the ones already refused (ties: the first).
+            let (i, range_m) = (0..points.len())
+                .filter(|&i| inliers[i] && points[i].range_m > floor_m)
+                .map(|i| (i, points[i].range_m))
+                .min_by(|a, b| a.1.total_cmp(&b.1))?;
+            let confirmed = (0..points.len()).any(|k| {
+                k != i && inliers[k] && (at(k) - at(i)).norm_squared() < NEAREST_CONFIRM_M.powi(2)
+            });
+            if confirmed {
+                return Some(range_m);
+            }
+            floor_m = range_m;
+        }
+    }
+
     /// Point-to-surface ICP of the translation with the heading fixed, from `prior`, over
     /// the points marked in `use_point`; returns the position and its covariance, `None` with
     /// too few pairs.
     ///
     /// Projective association: each point is paired with the surface its own ray meets when
-    /// the fan is cast from the current estimate (of that ray and its two neighbours, for the
-    /// azimuth noise, the surface nearest the point). Pairing by the nearest surface instead
-    /// takes end-wall points near a corner for side-wall points once the side wall is out of
-    /// view, and pulls the fix across. A point farther from its surface than the gate is a
-    /// multipath ghost (beyond it) or an object the map lacks (short of it) and is left out.
-    /// Each iteration solves the linear point-to-line problem exactly; the fan is recast only
-    /// while the estimate still moves by a centimetre or more.
+    /// the fan is cast from the estimate (see [`SurfaceCache::pair`]). Pairing by the nearest
+    /// surface instead takes end-wall points near a corner for side-wall points once the side
+    /// wall is out of view, and pulls the fix across. A point farther from its surface than
+    /// the gate is a multipath ghost (beyond it) or an object the map lacks (short of it) and
+    /// is left out. Each iteration solves the linear point-to-line problem exactly; iterations
+    /// (each with a fresh cast) go on only while the estimate still moves by 1 cm or more.
     fn match_map(
         &mut self,
         prior: Vector2<f64>,
@@ -744,23 +894,21 @@ impl Awr1843 {
         let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
         let map_var = self.p.map_sigma_m.powi(2);
         let heading_var = self.p.heading_sigma_deg.to_radians().powi(2);
-        let last_ray = self.p.rays - 1;
         let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
             .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
-        for (w, d) in self.match_dirs.iter_mut().zip(&self.ray_dirs) {
-            *w = rot * d;
-        }
         let mut x = prior;
         let mut result = None;
-        for _ in 0..self.p.icp_iterations {
-            self.map.cast_fan(
-                Point2::from(x),
-                heading,
-                &self.fan,
-                &self.match_dirs,
-                self.p.max_range_m,
-                &mut self.estimate_hits,
-            );
+        for k in 0..self.p.icp_iterations {
+            if k > 0 || !self.surfaces.covers(x, heading) {
+                self.surfaces.cast(
+                    &self.map,
+                    &self.fan,
+                    &self.ray_dirs,
+                    self.p.max_range_m,
+                    x,
+                    heading,
+                );
+            }
             // Information, gradient and the residuals' sensitivity to the heading.
             let (mut info, mut grad, mut tilt) =
                 (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
@@ -774,30 +922,7 @@ impl Awr1843 {
             {
                 let radial = rot * d;
                 let offset = radial * p.range_m;
-                let j = crate::round((p.azimuth_rad + self.fan.half_fov_rad) / self.fan.step_rad)
-                    .clamp(0.0, last_ray as f64) as usize;
-                // The point's ray and its neighbours must meet one surface: a point at a
-                // corner or an edge could lie on either side of it, and pairing it with the
-                // side the estimate favours would only reinforce the estimate's error.
-                let candidates = j.saturating_sub(1)..=(j + 1).min(last_ray);
-                let surface = self.estimate_hits[j].surface;
-                if surface == u32::MAX
-                    || candidates
-                        .clone()
-                        .any(|c| self.estimate_hits[c].surface != surface)
-                {
-                    continue;
-                }
-                // Residual along each candidate's normal (they differ on a disc); the
-                // smallest wins.
-                let Some((n, e)) = candidates
-                    .map(|c| {
-                        let hit = &self.estimate_hits[c];
-                        let n = hit.normal;
-                        (n, n.dot(&(offset - self.match_dirs[c] * hit.distance_m)))
-                    })
-                    .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-                else {
+                let Some((n, e)) = self.surfaces.pair(&self.fan, x + offset) else {
                     continue;
                 };
                 if e.abs() > gate {

@@ -443,7 +443,7 @@ fn covariance_covers_the_heading_error() {
 
 #[test]
 fn a_lost_match_finds_the_map_again() {
-    // The radar starts believing it is about 2 m from where it is, beyond the 0.5 m gate: the
+    // The radar starts believing it is up to 2 m from where it is, beyond the 0.5 m gate: the
     // gate widens frame by frame until the walls and furniture pull the fix back. (ICP is
     // local: from farther away, or with furniture between, it may settle elsewhere.)
     let error_after_1s = |recovery_gate_m: f64, start: (f64, f64)| {
@@ -468,13 +468,55 @@ fn a_lost_match_finds_the_map_again() {
         }
         last_error
     };
-    for start in [(3.0, 5.0), (3.5, 4.0)] {
+    // Starts 0.7–2.1 m from the truth (1.5, 4.0), in every direction but backwards.
+    let starts = [
+        (3.0, 5.0),
+        (3.5, 4.0),
+        (3.0, 4.0),
+        (2.5, 4.7),
+        (3.0, 3.0),
+        (2.0, 5.2),
+        (3.5, 4.5),
+        (3.2, 3.5),
+    ];
+    for start in starts {
         let recovered = error_after_1s(2.0, start);
-        let stuck = error_after_1s(0.5, start);
         assert!(recovered < 0.1, "from {start:?}: {recovered} m");
+    }
+    // The doubling gate is what does it: with the gate held at 0.5 m the match stays lost
+    // from the two farthest starts.
+    for start in [(3.5, 4.0), (3.5, 4.5)] {
+        let stuck = error_after_1s(0.5, start);
         assert!(
             stuck > 0.5,
             "from {start:?} the 0.5 m gate alone recovered: {stuck} m"
         );
     }
+}
+
+#[test]
+fn false_alarms_are_not_obstacles() {
+    // Twenty false alarms a frame, at rest (where one in twenty passes the Doppler test):
+    // ASA's nearest distance must still be that of a real surface, never a lone false alarm
+    // nearer than every surface.
+    let scene = cluttered();
+    let p = Awr1843Params {
+        clutter_per_frame: 20.0,
+        ..Awr1843Params::default()
+    };
+    let at = Point2::new(3.0, 4.0);
+    let true_nearest = surface_distance(&scene, at);
+    let mut radar = Awr1843::new(p, scene, at, 5).unwrap();
+    let mut nearest_seen = f64::INFINITY;
+    for k in 0..300u64 {
+        let frame = radar.frame(&moving(at.x, at.y, 0.0, 0.0, k * 10_000), 0.0);
+        if let Some(d) = frame.nearest_m {
+            nearest_seen = nearest_seen.min(d);
+        }
+    }
+    // Within a range bin and a half of noise of the nearest surface in view.
+    assert!(
+        nearest_seen > true_nearest - 0.06,
+        "nearest {nearest_seen} m, nearest surface {true_nearest} m"
+    );
 }
