@@ -212,22 +212,26 @@ fn doppler_ego_velocity_error_falls_with_speed() {
     assert!(slow < 0.05 && fast < 0.05, "{slow} {fast}");
 }
 
-/// Every frame of a straight drive through `scene` at 1.11 m/s and 130 Hz from `from`, with
-/// the truth it saw (the IMU heading exact).
-fn drive(
-    scene: Scene,
-    from: (f64, f64),
-    heading: f64,
-    frames: u64,
-    seed: u64,
-) -> Vec<(GroundTruth, RadarFrame)> {
-    let mut radar = Awr1843::new(
-        Awr1843Params::default(),
+/// A radar with parameters `p` in `scene` that believes it starts at `believed_start`.
+fn radar_in(p: Awr1843Params, scene: Scene, believed_start: (f64, f64), seed: u64) -> Awr1843 {
+    Awr1843::new(
+        p,
         scene,
-        Point2::new(from.0, from.1),
+        Point2::new(believed_start.0, believed_start.1),
         seed,
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// Every frame `radar` takes on a straight drive at 1.11 m/s and 130 Hz from `from` along
+/// `heading`, with the truth it saw; the IMU heading it is given is `heading_error_rad` off.
+fn drive(
+    mut radar: Awr1843,
+    from: (f64, f64),
+    heading: f64,
+    heading_error_rad: f64,
+    frames: u64,
+) -> Vec<(GroundTruth, RadarFrame)> {
     (0..frames)
         .map(|k| {
             let s = 1.11 * k as f64 / 130.0;
@@ -238,7 +242,7 @@ fn drive(
                 1.11,
                 k * 1_000_000 / 130,
             );
-            let frame = radar.frame(&truth, heading);
+            let frame = radar.frame(&truth, heading + heading_error_rad);
             (truth, frame)
         })
         .collect()
@@ -253,7 +257,8 @@ fn drive_rmse(
     frames: u64,
     seed: u64,
 ) -> (f64, Option<Matrix2<f64>>) {
-    let run = drive(scene, from, heading, frames, seed);
+    let radar = radar_in(Awr1843Params::default(), scene, from, seed);
+    let run = drive(radar, from, heading, 0.0, frames);
     let errors: Vec<f64> = run
         .iter()
         .filter_map(|(truth, frame)| {
@@ -275,7 +280,8 @@ fn end_wall_alone_constrains_only_the_axis() {
     // covariance must say that y is no longer measured: from then on y keeps the error of the
     // last fix that measured it, within that fix's 3σ, and x stays measured.
     for seed in 1..=5 {
-        let run = drive(room(12.0, 8.0), (1.5, 4.0), 0.0, 1100, seed);
+        let radar = radar_in(Awr1843Params::default(), room(12.0, 8.0), (1.5, 4.0), seed);
+        let run = drive(radar, (1.5, 4.0), 0.0, 0.0, 1100);
         let fixes: Vec<_> = run
             .iter()
             .map(|(truth, frame)| {
@@ -408,17 +414,15 @@ fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
         heading_sigma_deg,
         ..Awr1843Params::default()
     };
-    let mut radar = Awr1843::new(p, cluttered(), Point2::new(1.5, 4.0), 7).unwrap();
+    let run = drive(
+        radar_in(p, cluttered(), (1.5, 4.0), 7),
+        (1.5, 4.0),
+        0.0,
+        heading_error_deg.to_radians(),
+        520,
+    );
     let (mut sum, mut n) = (0.0, 0);
-    for k in 0..520u64 {
-        let truth = moving(
-            1.5 + 1.11 * k as f64 / 130.0,
-            4.0,
-            0.0,
-            1.11,
-            k * 1_000_000 / 130,
-        );
-        let frame = radar.frame(&truth, heading_error_deg.to_radians());
+    for (truth, frame) in &run {
         if let (Some(fix), Some(cov)) = (frame.fix, frame.position_cov_m2) {
             let e = fix.position_m - truth.position_m.coords;
             sum += (e.transpose() * cov.try_inverse().unwrap() * e)[(0, 0)];
@@ -451,22 +455,17 @@ fn a_lost_match_finds_the_map_again() {
             recovery_gate_m,
             ..Awr1843Params::default()
         };
-        let mut radar = Awr1843::new(p, cluttered(), Point2::new(start.0, start.1), 3).unwrap();
-        let mut last_error = f64::INFINITY;
-        for k in 0..130u64 {
-            let truth = moving(
-                1.5 + 1.11 * k as f64 / 130.0,
-                4.0,
-                0.0,
-                1.11,
-                k * 1_000_000 / 130,
-            );
-            let frame = radar.frame(&truth, 0.0);
-            last_error = frame.fix.map_or(f64::INFINITY, |f| {
-                (f.position_m - truth.position_m.coords).norm()
-            });
-        }
-        last_error
+        let run = drive(
+            radar_in(p, cluttered(), start, 3),
+            (1.5, 4.0),
+            0.0,
+            0.0,
+            130,
+        );
+        let (truth, frame) = run.last().unwrap();
+        frame.fix.map_or(f64::INFINITY, |f| {
+            (f.position_m - truth.position_m.coords).norm()
+        })
     };
     // Starts 0.7–2.1 m from the truth (1.5, 4.0), in every direction but backwards.
     let starts = [
