@@ -214,6 +214,10 @@ impl PhysicsWorld {
         }
         let params = IntegrationParameters {
             dt: dt_s as f32,
+            // One solver iteration: the vehicle is the only dynamic body and touches a wall
+            // only in a collision, and 1–2 ms steps are already short. Rapier's default of 4
+            // is for stacks of bodies at 60 Hz; here it doubled the cost of a step.
+            num_solver_iterations: 1,
             ..IntegrationParameters::default()
         };
         Ok(Self {
