@@ -9,7 +9,7 @@ use crate::ekf::{
     ControlInput, Ekf, EkfParams, MeasurementNoise, MeasurementPolicy, all_finite, lit, to_f64,
 };
 use crate::error::FusionError;
-use crate::msg::{ImuSample, RadarFix, TimeUs, UwbFix};
+use crate::msg::{self, ImuSample, RadarFix, TimeUs, UwbFix};
 
 /// Which measurements an estimator fuses on top of the shared IMU prediction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -106,17 +106,19 @@ pub(crate) struct Fix<T: RealField + Copy> {
 }
 
 impl<T: RealField + Copy> Fix<T> {
-    fn new(
-        t_meas_us: TimeUs,
-        p: &Vector2<T>,
-        v: &Vector2<T>,
-        p_var: &Vector2<T>,
-        v_var: &Vector2<T>,
-    ) -> Option<Self> {
+    /// The message as [x, y, vx, vy]; `None` unless every value is finite and every
+    /// variance non-negative.
+    fn new(fix: &msg::Fix<T>) -> Option<Self> {
+        let (p, v) = (fix.position_m, fix.velocity_mps);
+        let (p_var, v_var) = (fix.position_var_m2, fix.velocity_var_m2ps2);
         let z = Vector4::new(p.x, p.y, v.x, v.y);
         let var = Vector4::new(p_var.x, p_var.y, v_var.x, v_var.y);
         let ok = all_finite(&z) && all_finite(&var) && var.iter().all(|e| *e >= T::zero());
-        ok.then_some(Self { t_meas_us, z, var })
+        ok.then_some(Self {
+            t_meas_us: fix.t_meas_us,
+            z,
+            var,
+        })
     }
 
     /// Carries the fix forward by `dt_s` seconds at `rate` = [v̄, a], the estimate's predicted
@@ -410,28 +412,22 @@ impl<T: RealField + Copy> Estimator<T> {
     /// variance is dropped and counted in `rejected_fixes`.
     pub fn push_uwb(&mut self, fix: &UwbFix<T>) {
         if self.kind.uses_uwb() {
-            let fix = Fix::new(
-                fix.t_meas_us,
-                &fix.position_m,
-                &fix.velocity_mps,
-                &fix.position_var_m2,
-                &fix.velocity_var_m2ps2,
+            Self::queue(
+                &mut self.pending_uwb,
+                &mut self.rejected_fixes,
+                Fix::new(fix),
             );
-            Self::queue(&mut self.pending_uwb, &mut self.rejected_fixes, fix);
         }
     }
 
     /// Queues a radar fix for the next IMU sample (ignored by `ImuUwb`); as `push_uwb`.
     pub fn push_radar(&mut self, fix: &RadarFix<T>) {
         if self.kind.uses_radar() {
-            let fix = Fix::new(
-                fix.t_meas_us,
-                &fix.position_m,
-                &fix.velocity_mps,
-                &fix.position_var_m2,
-                &fix.velocity_var_m2ps2,
+            Self::queue(
+                &mut self.pending_radar,
+                &mut self.rejected_fixes,
+                Fix::new(fix),
             );
-            Self::queue(&mut self.pending_radar, &mut self.rejected_fixes, fix);
         }
     }
 
@@ -623,7 +619,6 @@ mod tests {
             velocity_mps: Vector2::new(1.0, 0.0),
             position_var_m2: Vector2::repeat(1e-2),
             velocity_var_m2ps2: Vector2::repeat(1e-2),
-            nearest_m: None,
         });
         est.on_imu(&imu(1000)).unwrap();
         let vx = est.ekf.x[2];

@@ -17,12 +17,15 @@ pub struct ImuSample<T: RealField + Copy> {
     pub gyro_z_radps: T,
 }
 
-/// A position/velocity fix from the UWB tag's location engine (DWM1001), world frame.
+/// A position/velocity fix, world frame: from the UWB tag's location engine (DWM1001) or from
+/// the radar's own localization (AWR1843 point cloud matched to the map, Doppler
+/// ego-velocity). One type for both, so the fusion core reads them with one piece of code.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct UwbFix<T: RealField + Copy> {
-    /// When the fix reaches the fusion core (after UART latency), µs.
+pub struct Fix<T: RealField + Copy> {
+    /// When the fix reaches the fusion core (after the sensor's latency: UART for the UWB
+    /// tag, frame processing for the radar), µs.
     pub t_us: TimeUs,
-    /// When the ranging took place, µs.
+    /// When the ranging took place or the frame was measured, µs.
     pub t_meas_us: TimeUs,
     /// Position (x, y), m.
     pub position_m: Vector2<T>,
@@ -34,23 +37,8 @@ pub struct UwbFix<T: RealField + Copy> {
     pub velocity_var_m2ps2: Vector2<T>,
 }
 
-/// A position/velocity fix from the radar's own localization (AWR1843 point cloud matched
-/// to the map; Doppler ego-velocity), world frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RadarFix<T: RealField + Copy> {
-    /// When the fix reaches the fusion core (after frame processing), µs.
-    pub t_us: TimeUs,
-    /// When the frame was measured, µs.
-    pub t_meas_us: TimeUs,
-    /// Position (x, y), m.
-    pub position_m: Vector2<T>,
-    /// Velocity (vx, vy), m/s.
-    pub velocity_mps: Vector2<T>,
-    /// Variance of x and y, m².
-    pub position_var_m2: Vector2<T>,
-    /// Variance of vx and vy, (m/s)².
-    pub velocity_var_m2ps2: Vector2<T>,
-    /// Distance to the nearest detected obstacle, m (`None` when nothing was detected); the
-    /// `d` of ASA.
-    pub nearest_m: Option<T>,
-}
+/// A fix from the UWB tag's location engine.
+pub type UwbFix<T> = Fix<T>;
+
+/// A fix from the radar's own localization.
+pub type RadarFix<T> = Fix<T>;

@@ -10,10 +10,8 @@
 
 mod common;
 
-use common::{Noise, imu, radar, uwb, v2};
-use feel_fusion::{
-    EkfParams, Estimator, EstimatorConfig, EstimatorKind, MeasurementNoise, RadarFix, UwbFix,
-};
+use common::{Noise, fix, imu, v2};
+use feel_fusion::{EkfParams, Estimator, EstimatorConfig, EstimatorKind, Fix, MeasurementNoise};
 use nalgebra::{Vector2, Vector4};
 
 /// No calibration, the paper's EKF, P₀ = `p0` (velocity variances 0, so after one 1 ms
@@ -30,26 +28,15 @@ fn config(p0: [f64; 2], gate_chi2: Option<f64>) -> EstimatorConfig<f64> {
     }
 }
 
-fn uwb_fix(t_us: u64, z: [f64; 4], var: [f64; 4]) -> UwbFix<f64> {
-    UwbFix {
+/// A fix (UWB or radar) at `t_us` with z = [x, y, vx, vy] and its variances.
+fn fix4(t_us: u64, z: [f64; 4], var: [f64; 4]) -> Fix<f64> {
+    Fix {
         t_us,
         t_meas_us: t_us,
         position_m: v2(z[0], z[1]),
         velocity_mps: v2(z[2], z[3]),
         position_var_m2: v2(var[0], var[1]),
         velocity_var_m2ps2: v2(var[2], var[3]),
-    }
-}
-
-fn radar_fix(t_us: u64, z: [f64; 4], var: [f64; 4]) -> RadarFix<f64> {
-    RadarFix {
-        t_us,
-        t_meas_us: t_us,
-        position_m: v2(z[0], z[1]),
-        velocity_mps: v2(z[2], z[3]),
-        position_var_m2: v2(var[0], var[1]),
-        velocity_var_m2ps2: v2(var[2], var[3]),
-        nearest_m: None,
     }
 }
 
@@ -65,8 +52,8 @@ fn one_update_equals_information_form_fusion() {
     est.on_imu(&imu(0, 0.0, 0.0, 0.0)).unwrap();
     let (zu, vu) = ([0.3, -0.2, 0.01, 0.02], [0.04, 0.09, 0.01, 0.02]);
     let (zr, vr) = ([0.5, 0.1, 0.015, 0.0], [0.02, 0.5, 0.001, 0.002]);
-    est.push_uwb(&uwb_fix(1000, zu, vu));
-    est.push_radar(&radar_fix(1000, zr, vr));
+    est.push_uwb(&fix4(1000, zu, vu));
+    est.push_radar(&fix4(1000, zr, vr));
     let report = est.on_imu(&imu(1000, 0.0, 0.0, 0.0)).unwrap();
     assert_eq!(
         (report.fused_uwb_meas_us, report.fused_radar_meas_us),
@@ -117,10 +104,10 @@ fn paper_ratio_variances_reproduce_feel() {
             let (pu, pr) = (jitter(0.1), jitter(0.05));
             for e in &mut est {
                 if k > 0 && k % 100 == 0 {
-                    e.push_uwb(&uwb(t_us, pu, v, var_u[0], var_u[1]));
+                    e.push_uwb(&fix(t_us, pu, v, var_u[0], var_u[1]));
                 }
                 if k > 0 && k % 8 == 0 {
-                    e.push_radar(&radar(t_us, pr, v, var_r[0], var_r[1]));
+                    e.push_radar(&fix(t_us, pr, v, var_r[0], var_r[1]));
                 }
                 e.on_imu(&imu(t_us, 0.0, 0.0, 0.0)).unwrap();
             }
@@ -155,7 +142,7 @@ fn degenerate_axis_bias_closed_forms() {
         for k in 0..=10_000u64 {
             let t_us = k * 1000;
             if k > 0 && k % 100 == 0 {
-                est.push_uwb(&uwb_fix(
+                est.push_uwb(&fix4(
                     t_us,
                     [p[0], p[1], 0.0, 0.0],
                     [var_u, var_u, 0.01, 0.01],
@@ -163,7 +150,7 @@ fn degenerate_axis_bias_closed_forms() {
             }
             if k > 0 && k % 8 == 0 {
                 let z = [p[0], p[1] + 1.0, 0.0, 0.0];
-                est.push_radar(&radar_fix(t_us, z, [var_u, 1.0, 0.01, 0.01]));
+                est.push_radar(&fix4(t_us, z, [var_u, 1.0, 0.01, 0.01]));
             }
             est.on_imu(&imu(t_us, 0.0, 0.0, 0.0)).unwrap();
         }
@@ -190,11 +177,7 @@ fn gate_reopens_as_prediction_uncertainty_grows() {
         let t_us = k * 1000;
         let x = t_us as f64 * 1e-6;
         if k > 0 && k % 8 == 0 {
-            est.push_radar(&radar_fix(
-                t_us,
-                [x, 0.0, 1.0, 0.0],
-                [1e-4, 1e-4, 0.01, 0.01],
-            ));
+            est.push_radar(&fix4(t_us, [x, 0.0, 1.0, 0.0], [1e-4, 1e-4, 0.01, 0.01]));
         }
         let report = est.on_imu(&imu(t_us, 0.0, 0.0, 0.0)).unwrap();
         if report.fused_radar_meas_us.is_some() {
@@ -238,7 +221,7 @@ fn gate_rejects_exactly_above_chi2_threshold() {
         let y = (d2 * s_x).sqrt();
         let mut est = Estimator::new(kind, &cfg, v2(0.0, 0.0), 0.0).unwrap();
         est.on_imu(&imu(0, 0.0, 0.0, 0.0)).unwrap();
-        est.push_uwb(&uwb_fix(1000, [y, 0.0, 0.0, 0.0], [var, var, 1.0, 1.0]));
+        est.push_uwb(&fix4(1000, [y, 0.0, 0.0, 0.0], [var, var, 1.0, 1.0]));
         let report = est.on_imu(&imu(1000, 0.0, 0.0, 0.0)).unwrap();
         let label = format!("{kind:?} at d² = {d2}");
         assert_eq!(report.fused_uwb_meas_us.is_some(), fused, "{label}");

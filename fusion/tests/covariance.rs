@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{Noise, imu, radar, uwb, v2};
+use common::{Noise, fix, imu, v2};
 use feel_fusion::{
     EkfParams, Estimator, EstimatorConfig, EstimatorKind, MeasurementNoise, MeasurementPolicy,
     ProcessNoise,
@@ -53,14 +53,14 @@ fn run<T: RealField + Copy>(
                 log_uniform(&mut noise, -8.0, 6.0),
                 log_uniform(&mut noise, -8.0, 6.0),
             );
-            est.push_uwb(&uwb(t, p, v, pv, vv));
+            est.push_uwb(&fix(t, p, v, pv, vv));
         }
         if k % radar_every == 0 {
             let (pv, vv) = (
                 log_uniform(&mut noise, -8.0, 6.0),
                 log_uniform(&mut noise, -8.0, 6.0),
             );
-            est.push_radar(&radar(t, p, v, pv, vv));
+            est.push_radar(&fix(t, p, v, pv, vv));
         }
         let s = imu(
             t,

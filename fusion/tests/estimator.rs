@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{Circle, Noise, imu, lit, radar, uwb, v2};
+use common::{Circle, Noise, fix, imu, lit, v2};
 use feel_fusion::{
     EkfParams, Estimator, EstimatorConfig, EstimatorKind, FusionError, MeasurementPolicy,
     ProcessNoise, StepReport,
@@ -38,10 +38,10 @@ fn exact_measurements_converge_to_truth() {
             let t_us = k * 1000;
             let (p, v, _) = Circle::at(t_us as f64 * 1e-6);
             if k > 0 && k % 100 == 0 {
-                est.push_uwb(&uwb(t_us, p, v, 1e-3, 1e-3));
+                est.push_uwb(&fix(t_us, p, v, 1e-3, 1e-3));
             }
             if k > 0 && k % 8 == 0 {
-                est.push_radar(&radar(t_us, p, v, 1e-3, 1e-3));
+                est.push_radar(&fix(t_us, p, v, 1e-3, 1e-3));
             }
             est.on_imu(&Circle::imu(t_us)).unwrap();
             let err = (est.position_m() - Vector2::from(p)).norm();
@@ -120,7 +120,7 @@ fn error_variance_matches_riccati_steady_state() {
             truth[2] + rv.sqrt() * noise.normal(),
             truth[3] + rv.sqrt() * noise.normal(),
         ];
-        est.push_uwb(&uwb(k * 1000, p, v, rp, rv));
+        est.push_uwb(&fix(k * 1000, p, v, rp, rv));
         est.on_imu(&imu(k * 1000, 0.0, 0.0, 0.0)).unwrap();
         if k > burn_in {
             let e = est.position_m() - Vector2::new(truth[0], truth[1]);
@@ -168,7 +168,7 @@ fn calibration_removes_biases_and_dt_comes_from_timestamps() {
         assert!(!est.is_calibrated());
         // Zero-mean dither (±1e-3) to show the mean, not one sample, is taken.
         let d = (noise.uniform() - 0.5) * 2e-3;
-        est.push_uwb(&uwb(t_us, [9.0, 9.0], [0.0, 0.0], 1e-3, 1e-3));
+        est.push_uwb(&fix(t_us, [9.0, 9.0], [0.0, 0.0], 1e-3, 1e-3));
         let r = est
             .on_imu(&imu(t_us, ba[0] + d, ba[1] - d, bg + d))
             .unwrap();
@@ -211,9 +211,9 @@ fn kinds_fuse_their_own_sensors_and_report_measurement_times() {
     for (kind, u, r) in expect {
         let mut est = Estimator::<f64>::new(kind, &config(0), v2(0.0, 0.0), 0.0).unwrap();
         est.on_imu(&imu(0, 0.0, 0.0, 0.0)).unwrap();
-        let mut fu = uwb(1000, [0.1, 0.0], [0.0, 0.0], 1e-2, 1e-2);
+        let mut fu = fix(1000, [0.1, 0.0], [0.0, 0.0], 1e-2, 1e-2);
         fu.t_meas_us = 900;
-        let mut fr = radar(1000, [0.1, 0.0], [0.0, 0.0], 1e-2, 1e-2);
+        let mut fr = fix(1000, [0.1, 0.0], [0.0, 0.0], 1e-2, 1e-2);
         fr.t_meas_us = 950;
         est.push_uwb(&fu);
         est.push_radar(&fr);
@@ -252,16 +252,16 @@ fn non_finite_and_out_of_order_samples_are_rejected() {
         before,
         (est.position_m(), est.velocity_mps(), est.heading_rad())
     );
-    est.push_uwb(&uwb(2000, [f64::NAN, 0.0], [0.0, 0.0], 1e-2, 1e-2));
-    est.push_radar(&radar(2000, [1.0, 1.0], [0.0, 0.0], f64::INFINITY, 1e-2));
-    est.push_radar(&radar(2000, [1.0, 1.0], [0.0, 0.0], -1.0, 1e-2));
+    est.push_uwb(&fix(2000, [f64::NAN, 0.0], [0.0, 0.0], 1e-2, 1e-2));
+    est.push_radar(&fix(2000, [1.0, 1.0], [0.0, 0.0], f64::INFINITY, 1e-2));
+    est.push_radar(&fix(2000, [1.0, 1.0], [0.0, 0.0], -1.0, 1e-2));
     assert_eq!(est.rejected_fixes(), 3);
     let rep = est.on_imu(&imu(2000, 0.0, 0.0, 0.0)).unwrap();
     assert_eq!(rep, StepReport::default());
     assert!(est.position_m().iter().all(|v| v.is_finite()));
     assert!(est.state_covariance().iter().all(|v| v.is_finite()));
     // Still works afterwards.
-    est.push_uwb(&uwb(3000, [1.5, 1.0], [0.0, 0.0], 1e-2, 1e-2));
+    est.push_uwb(&fix(3000, [1.5, 1.0], [0.0, 0.0], 1e-2, 1e-2));
     assert!(
         est.on_imu(&imu(3000, 0.0, 0.0, 0.0))
             .unwrap()
@@ -303,10 +303,10 @@ fn noisy_circle<T: RealField + Copy>(kind: EstimatorKind) -> Result<Vec<[f64; 2]
             [x[0] + sigma * noise.normal(), x[1] + sigma * noise.normal()]
         };
         if k > 0 && k % 100 == 0 {
-            est.push_uwb(&uwb(t_us, noisy(0.05, p), noisy(0.05, v), 2.5e-3, 2.5e-3));
+            est.push_uwb(&fix(t_us, noisy(0.05, p), noisy(0.05, v), 2.5e-3, 2.5e-3));
         }
         if k > 0 && k % 8 == 0 {
-            est.push_radar(&radar(t_us, noisy(0.02, p), noisy(0.05, v), 4e-4, 2.5e-3));
+            est.push_radar(&fix(t_us, noisy(0.02, p), noisy(0.05, v), 4e-4, 2.5e-3));
         }
         let s = Circle::imu::<f64>(t_us);
         let a = s.accel_body_mps2;

@@ -6,7 +6,7 @@
 )]
 #![allow(dead_code)] // each test binary uses a different subset
 
-use feel_fusion::{ImuSample, RadarFix, TimeUs, UwbFix};
+use feel_fusion::{Fix, ImuSample, TimeUs};
 use nalgebra::{RealField, Vector2};
 
 /// SplitMix64 (Steele et al. 2014) with Box–Muller normals: deterministic, dependency-free.
@@ -53,40 +53,22 @@ pub fn imu<T: RealField + Copy>(t_us: TimeUs, ax: f64, ay: f64, gz: f64) -> ImuS
     }
 }
 
-/// A UWB fix measured and delivered at `t_us`: position p, velocity v, variances (pv, vv).
-pub fn uwb<T: RealField + Copy>(
+/// A fix (UWB or radar) measured and delivered at `t_us`: position p, velocity v, variances
+/// (pv, vv).
+pub fn fix<T: RealField + Copy>(
     t_us: TimeUs,
     p: [f64; 2],
     v: [f64; 2],
     pv: f64,
     vv: f64,
-) -> UwbFix<T> {
-    UwbFix {
+) -> Fix<T> {
+    Fix {
         t_us,
         t_meas_us: t_us,
         position_m: v2(p[0], p[1]),
         velocity_mps: v2(v[0], v[1]),
         position_var_m2: v2(pv, pv),
         velocity_var_m2ps2: v2(vv, vv),
-    }
-}
-
-/// A radar fix measured and delivered at `t_us` (no obstacle reported).
-pub fn radar<T: RealField + Copy>(
-    t_us: TimeUs,
-    p: [f64; 2],
-    v: [f64; 2],
-    pv: f64,
-    vv: f64,
-) -> RadarFix<T> {
-    RadarFix {
-        t_us,
-        t_meas_us: t_us,
-        position_m: v2(p[0], p[1]),
-        velocity_mps: v2(v[0], v[1]),
-        position_var_m2: v2(pv, pv),
-        velocity_var_m2ps2: v2(vv, vv),
-        nearest_m: None,
     }
 }
 

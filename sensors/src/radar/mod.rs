@@ -838,7 +838,6 @@ impl Awr1843 {
             velocity_mps: v_world,
             position_var_m2: Vector2::new(cov[(0, 0)], cov[(1, 1)]),
             velocity_var_m2ps2: Vector2::new(velocity_cov[(0, 0)], velocity_cov[(1, 1)]),
-            nearest_m,
         });
         RadarFrame {
             points,
