@@ -254,6 +254,40 @@ struct PointNoise {
     azimuth_var_rad2: f64,
 }
 
+/// The unit vector at angle `a`, rad. Inside ±1.2 rad (the ±60° field of view and its
+/// azimuth noise) by the Taylor series of sine and cosine to x¹⁷ and x¹⁸, whose remainders
+/// stay below 3e-16 there: a quarter of the cost of libm's `sin_cos`, once per point and
+/// frame. Outside, libm.
+#[inline]
+fn unit_at(a: f64) -> Vector2<f64> {
+    if a.abs() > 1.2 {
+        let (sin, cos) = a.sin_cos();
+        return Vector2::new(cos, sin);
+    }
+    let x2 = a * a;
+    let sin = a
+        * (1.0
+            + x2 * (-1.0 / 6.0
+                + x2 * (1.0 / 120.0
+                    + x2 * (-1.0 / 5040.0
+                        + x2 * (1.0 / 362_880.0
+                            + x2 * (-1.0 / 39_916_800.0
+                                + x2 * (1.0 / 6_227_020_800.0
+                                    + x2 * (-1.0 / 1_307_674_368_000.0
+                                        + x2 * (1.0 / 355_687_428_096_000.0)))))))));
+    let cos = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0
+                + x2 * (-1.0 / 720.0
+                    + x2 * (1.0 / 40_320.0
+                        + x2 * (-1.0 / 3_628_800.0
+                            + x2 * (1.0 / 479_001_600.0
+                                + x2 * (-1.0 / 87_178_291_200.0
+                                    + x2 * (1.0 / 20_922_789_888_000.0
+                                        + x2 * (-1.0 / 6_402_373_705_728_000.0)))))))));
+    Vector2::new(cos, sin)
+}
+
 /// `x.powi(n)` out of line, so the optimizer keeps the product for the usual exponent 2
 /// instead of folding both branches back into the library call.
 #[cold]
@@ -571,7 +605,8 @@ impl Awr1843 {
             self.p.max_range_m,
             &mut self.hits,
         );
-        let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays / 2);
+        // Room for a return per ray and a few ghosts and false alarms: no reallocation.
+        let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays + 16);
         self.noise.clear();
         self.direct_snr.clear();
         let mut last: Option<(usize, f64)> = None; // (ray, linear SNR) of the last direct point
@@ -802,10 +837,7 @@ impl Awr1843 {
             core::mem::take(&mut self.inliers),
         );
         dirs.clear();
-        dirs.extend(points.iter().map(|p| {
-            let (sin, cos) = p.azimuth_rad.sin_cos();
-            Vector2::new(cos, sin)
-        }));
+        dirs.extend(points.iter().map(|p| unit_at(p.azimuth_rad)));
         let (velocity, velocity_cov) = match self.ego_velocity(&points, &dirs, &mut inliers) {
             Some((v, c)) => {
                 let r = rot.matrix();
@@ -880,7 +912,8 @@ impl Awr1843 {
     /// wall is out of view, and pulls the fix across. A point farther from its surface than
     /// the gate is a multipath ghost (beyond it) or an object the map lacks (short of it) and
     /// is left out. Each iteration solves the linear point-to-line problem exactly; iterations
-    /// (each with a fresh cast) go on only while the estimate still moves by 1 cm or more.
+    /// go on while the estimate still moves by 1 cm or more, with the fan recast whenever the
+    /// estimate leaves the reach of the cached cast.
     fn match_map(
         &mut self,
         prior: Vector2<f64>,
@@ -897,8 +930,8 @@ impl Awr1843 {
             .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
         let mut x = prior;
         let mut result = None;
-        for k in 0..self.p.icp_iterations {
-            if k > 0 || !self.surfaces.covers(x, heading) {
+        for _ in 0..self.p.icp_iterations {
+            if !self.surfaces.covers(x, heading) {
                 self.surfaces.cast(
                     &self.map,
                     &self.fan,

@@ -519,3 +519,17 @@ fn false_alarms_are_not_obstacles() {
         "nearest {nearest_seen} m, nearest surface {true_nearest} m"
     );
 }
+
+#[test]
+fn unit_vectors_match_libm() {
+    // Both branches, the series' edge at ±1.2 rad included.
+    for i in -1000..=1000 {
+        let a = 0.0015 * f64::from(i);
+        let (s, c) = a.sin_cos();
+        let u = unit_at(a);
+        assert!(
+            (u.x - c).abs() < 1e-15 && (u.y - s).abs() < 1e-15,
+            "{a}: {u} vs ({c}, {s})"
+        );
+    }
+}
