@@ -72,6 +72,8 @@ pub struct EstimatorConfig<T: RealField + Copy> {
     /// IMU samples averaged for the gyro and accelerometer biases while the vehicle stands still
     /// (default 1000 = 1 s at 1 kHz); 0 skips calibration (biases zero).
     pub calibration_samples: u32,
+    /// The gyro as the heading's error model sees it (for [`Estimator::heading_sigma_rad`]).
+    pub gyro: GyroErrors<T>,
 }
 
 impl<T: RealField + Copy> Default for EstimatorConfig<T> {
@@ -79,6 +81,29 @@ impl<T: RealField + Copy> Default for EstimatorConfig<T> {
         Self {
             ekf: EkfParams::default(),
             calibration_samples: 1000,
+            gyro: GyroErrors::default(),
+        }
+    }
+}
+
+/// What makes the gyro-integrated heading drift. `Default`: the MPU6050 (product spec.
+/// Table 6.1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GyroErrors<T: RealField + Copy> {
+    /// σ of the scale-factor error, fraction: the ±3 % sensitivity tolerance read as a uniform
+    /// distribution, 0.03/√3. It is the same on every turn, so its share of the heading error
+    /// grows with the angle turned, not with its square root.
+    pub scale_sigma: T,
+    /// Rate noise density, rad/s/√Hz (0.005 °/s/√Hz): angle random walk, and the residual
+    /// bias of the calibration average (σ = density/√T_calibration).
+    pub noise_density_radps_rthz: T,
+}
+
+impl<T: RealField + Copy> Default for GyroErrors<T> {
+    fn default() -> Self {
+        Self {
+            scale_sigma: lit::<T>(0.03) / lit::<T>(3.0).sqrt(),
+            noise_density_radps_rthz: lit(0.005f64.to_radians()),
         }
     }
 }
@@ -226,6 +251,14 @@ pub struct Estimator<T: RealField + Copy> {
     accel_bias_mps2: Vector2<T>,
     last_imu_us: Option<TimeUs>,
     heading_rad: T,
+    gyro: GyroErrors<T>,
+    /// Angle turned since calibration, |∫ω dt| summed over every sample, rad.
+    turned_rad: T,
+    /// Time integrated since calibration, s.
+    integrated_s: T,
+    /// First calibration sample, µs, and the calibration's length, s (0: none).
+    calibration_start_us: Option<TimeUs>,
+    calibration_s: T,
     ekf: Ekf<T>,
     pending_uwb: Option<Fix<T>>,
     pending_radar: Option<Fix<T>>,
@@ -272,6 +305,11 @@ impl<T: RealField + Copy> Estimator<T> {
             accel_bias_mps2: Vector2::zeros(),
             last_imu_us: None,
             heading_rad: start_heading_rad,
+            gyro: config.gyro,
+            turned_rad: T::zero(),
+            integrated_s: T::zero(),
+            calibration_start_us: None,
+            calibration_s: T::zero(),
             ekf: Ekf::new(x0, &config.ekf.p0_diag),
             pending_uwb: None,
             pending_radar: None,
@@ -307,6 +345,7 @@ impl<T: RealField + Copy> Estimator<T> {
         self.last_imu_us = Some(sample.t_us);
 
         if !self.is_calibrated() {
+            let start_us = *self.calibration_start_us.get_or_insert(sample.t_us);
             self.gyro_sum += sample.gyro_z_radps;
             self.accel_sum += sample.accel_body_mps2;
             self.calibrated_samples += 1;
@@ -314,6 +353,10 @@ impl<T: RealField + Copy> Estimator<T> {
                 let n: T = lit(f64::from(self.calibration_samples));
                 self.gyro_bias_radps = self.gyro_sum / n;
                 self.accel_bias_mps2 = self.accel_sum / n;
+                // N samples span N − 1 periods; the average covers N periods.
+                let span_s = (sample.t_us - start_us) as f64 * 1e-6;
+                let samples = f64::from(self.calibration_samples);
+                self.calibration_s = lit(span_s * samples / (samples - 1.0).max(1.0));
             }
             // At rest at the given start pose: fixes taken meanwhile are not fused.
             self.pending_uwb = None;
@@ -326,7 +369,10 @@ impl<T: RealField + Copy> Estimator<T> {
         };
 
         let dt_s: T = lit(dt_us as f64 * 1e-6);
-        self.heading_rad += (sample.gyro_z_radps - self.gyro_bias_radps) * dt_s;
+        let turn = (sample.gyro_z_radps - self.gyro_bias_radps) * dt_s;
+        self.heading_rad += turn;
+        self.turned_rad += turn.abs();
+        self.integrated_s += dt_s;
         let a_b = sample.accel_body_mps2 - self.accel_bias_mps2;
         let u = control(self.params.control, &a_b, self.heading_rad);
         let x_prev = self.ekf.x;
@@ -466,6 +512,25 @@ impl<T: RealField + Copy> Estimator<T> {
     /// continuous, so differences give the angle turned (ASA's δθ).
     pub fn heading_rad(&self) -> T {
         self.heading_rad
+    }
+
+    /// σ of the heading's error, rad, from the gyro's error model: the scale-factor error on
+    /// the angle turned, angle random walk, and the calibration's residual bias over the time
+    /// integrated, σ² = (σ_s Θ)² + N² t + (N t / √T_cal)². Bias instability is left out (the
+    /// MPU6050's is tens of °/h: under 0.1° in a paper run).
+    pub fn heading_sigma_rad(&self) -> T {
+        let g = &self.gyro;
+        let t = self.integrated_s;
+        let n2 = g.noise_density_radps_rthz * g.noise_density_radps_rthz;
+        // The calibration averages T_cal seconds of noise; without one, no bias term (the
+        // bias is then not estimated at all, and not modelled).
+        let bias2 = if self.calibration_s > T::zero() {
+            n2 / self.calibration_s
+        } else {
+            T::zero()
+        };
+        let scale = g.scale_sigma * self.turned_rad;
+        (scale * scale + n2 * t + bias2 * t * t).sqrt()
     }
 
     /// Covariance of the position estimate, m².

@@ -16,5 +16,5 @@ pub mod msg;
 pub use asa::{Asa, AsaError, AsaParams, RateParams};
 pub use ekf::{ControlInput, Ekf, EkfParams, MeasurementNoise, MeasurementPolicy, ProcessNoise};
 pub use error::FusionError;
-pub use estimator::{Estimator, EstimatorConfig, EstimatorKind, StepReport};
+pub use estimator::{Estimator, EstimatorConfig, EstimatorKind, GyroErrors, StepReport};
 pub use msg::{Fix, ImuSample, RadarFix, TimeUs, UwbFix};

@@ -25,6 +25,7 @@ fn config(p0: [f64; 2], gate_chi2: Option<f64>) -> EstimatorConfig<f64> {
             gate_chi2: gate_chi2.unwrap_or(defaults.gate_chi2),
             ..defaults
         },
+        ..EstimatorConfig::default()
     }
 }
 

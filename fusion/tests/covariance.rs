@@ -41,6 +41,7 @@ fn run<T: RealField + Copy>(
     let cfg = EstimatorConfig {
         ekf,
         calibration_samples: 10,
+        ..EstimatorConfig::default()
     };
     let mut est = Estimator::<T>::new(kind, &cfg, v2(1.0, 1.0), T::zero())
         .map_err(|e| TestCaseError::fail(e.to_string()))?;

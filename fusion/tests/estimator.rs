@@ -100,6 +100,7 @@ fn error_variance_matches_riccati_steady_state() {
     let cfg = EstimatorConfig {
         ekf: params,
         calibration_samples: 0,
+        ..EstimatorConfig::default()
     };
     let mut est = Estimator::new(EstimatorKind::ImuUwb, &cfg, v2(0.0, 0.0), 0.0).unwrap();
     let mut noise = Noise::new(7);
@@ -343,4 +344,50 @@ fn f32_agrees_with_f64() {
             .fold(0.0, f64::max);
         assert!(max < 2e-4, "{kind:?}: f32 and f64 differ by {max} m");
     }
+}
+
+/// RMS over `runs` gyros of the heading error after a 1 s calibration at rest and then
+/// `turn_s` s at 1 rad/s and `still_s` s at rest, beside the estimator's `heading_sigma_rad`
+/// (the mean over the runs). Each gyro has a bias, a scale error uniform in ±3 % and white
+/// noise of the MPU6050's 0.005 °/s/√Hz (σ = density·√f_s per 1 kHz sample).
+fn heading_error_rms(runs: u64, turn_s: f64, still_s: f64) -> (f64, f64) {
+    let density = 0.005f64.to_radians();
+    let sample_sigma = density * 1000f64.sqrt();
+    let (mut sum2, mut sigma_sum) = (0.0, 0.0);
+    for run in 0..runs {
+        let mut noise = Noise::new(100 + run);
+        let bias = 0.02 * (2.0 * noise.uniform() - 1.0);
+        let scale = 1.0 + 0.03 * (2.0 * noise.uniform() - 1.0);
+        let mut est =
+            Estimator::new(EstimatorKind::ImuUwb, &config(1000), v2(0.0, 0.0), 0.0).unwrap();
+        let (cal, turn, still) = (1000u64, (turn_s * 1000.0) as u64, (still_s * 1000.0) as u64);
+        let mut truth = 0.0;
+        for k in 0..cal + turn + still {
+            let rate = if (cal..cal + turn).contains(&k) {
+                1.0
+            } else {
+                0.0
+            };
+            if k >= cal {
+                truth += rate * 1e-3;
+            }
+            let gyro = scale * rate + bias + sample_sigma * noise.normal();
+            est.on_imu(&imu((k + 1) * 1000, 0.0, 0.0, gyro)).unwrap();
+        }
+        sum2 += (est.heading_rad() - truth).powi(2);
+        sigma_sum += est.heading_sigma_rad();
+    }
+    ((sum2 / runs as f64).sqrt(), sigma_sum / runs as f64)
+}
+
+#[test]
+fn heading_sigma_matches_the_spread_of_gyro_headings() {
+    // Turning: the scale error dominates (σ ≈ 0.0173 · 5 rad).
+    let (rms, sigma) = heading_error_rms(300, 5.0, 0.0);
+    eprintln!("after 5 rad of turn: RMS {rms} rad, σ {sigma} rad");
+    assert!((sigma / rms - 1.0).abs() < 0.15, "{sigma} vs {rms}");
+    // At rest: angle random walk and the calibration's residual bias, σ ≈ N·√(t + t²/T_cal).
+    let (rms, sigma) = heading_error_rms(200, 0.0, 60.0);
+    eprintln!("after 60 s at rest: RMS {rms} rad, σ {sigma} rad");
+    assert!((sigma / rms - 1.0).abs() < 0.15, "{sigma} vs {rms}");
 }

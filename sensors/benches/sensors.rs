@@ -12,7 +12,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use feel_sensors::GroundTruth;
 use feel_sensors::geometry::{Circle, Material, Polygon, Scene, Segment};
 use feel_sensors::imu::{Mpu6050, Mpu6050Params};
-use feel_sensors::radar::{Awr1843, Awr1843Params};
+use feel_sensors::radar::{Awr1843, Awr1843Params, ImuHeading};
 use feel_sensors::uwb::{Dwm1001, Dwm1001Params};
 use nalgebra::{Point2, Vector2};
 
@@ -96,7 +96,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let t = &truths[k % truths.len()];
             k += 1;
-            black_box(radar.frame(black_box(t), t.heading_rad))
+            black_box(radar.frame(black_box(t), ImuHeading::exact(t.heading_rad)))
         });
     });
 

@@ -13,7 +13,7 @@ use std::time::Instant;
 use feel_fusion::{Asa, Estimator, EstimatorConfig, ImuSample, TimeUs};
 use feel_sensors::imu::{Mpu6050, Mpu6050Params};
 use feel_sensors::power::PowerModel;
-use feel_sensors::radar::{Awr1843, Awr1843Params, RadarFrame};
+use feel_sensors::radar::{Awr1843, Awr1843Params, ImuHeading, RadarFrame};
 use feel_sensors::uwb::{Dwm1001, Dwm1001Params, UwbMeasurement};
 use feel_sensors::{GroundTruth, Scene};
 use nalgebra::{Matrix2, Point2, Vector2};
@@ -527,7 +527,11 @@ pub fn run_profiled(
         }
         clock.lap(&mut profile, |p| &mut p.uwb_s);
         if radar_clock.fire(t_us) && !radar_blind(&scenario.faults, t_us) {
-            let frame = radar.frame(&truth, estimators[0].heading_rad());
+            let heading = ImuHeading {
+                rad: estimators[0].heading_rad(),
+                sigma_rad: estimators[0].heading_sigma_rad(),
+            };
+            let frame = radar.frame(&truth, heading);
             radar_in_flight.push_back((t_us + radar_latency_us, truth, frame));
         }
         clock.lap(&mut profile, |p| &mut p.radar_s);

@@ -79,9 +79,6 @@ pub struct Awr1843Params {
     /// Widest first-iteration gate, m: after each frame without a fix the gate doubles, up
     /// to this, so a match that lost track can find the map again.
     pub recovery_gate_m: f64,
-    /// σ of the IMU heading the match takes as exact, °: its effect on the position (the
-    /// cloud turns about the sensor) is added to the fix's covariance.
-    pub heading_sigma_deg: f64,
     /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
     /// match returns the prior with this σ along directions the map does not constrain.
     pub prior_sigma_m: f64,
@@ -117,7 +114,6 @@ impl Default for Awr1843Params {
             icp_iterations: 6,
             icp_gate_m: 0.5,
             recovery_gate_m: 2.0,
-            heading_sigma_deg: 1.0,
             prior_sigma_m: 1.0,
             map_sigma_m: 0.02,
             min_match_points: 4,
@@ -164,7 +160,6 @@ impl Awr1843Params {
         }
         for (field, value) in [
             ("azimuth_floor_deg", self.azimuth_floor_deg),
-            ("heading_sigma_deg", self.heading_sigma_deg),
             ("clutter_per_frame", self.clutter_per_frame),
         ] {
             non_negative(SENSOR, field, value)?;
@@ -205,6 +200,27 @@ impl Awr1843Params {
             self.ransac_iterations as f64,
             "at least 1",
         )
+    }
+}
+
+/// The heading the radar's localization takes from the IMU, and how far it may be off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuHeading {
+    /// Heading, rad, counter-clockwise from world +x.
+    pub rad: f64,
+    /// σ of its error, rad (the fusion core's `Estimator::heading_sigma_rad`): the match
+    /// holds the heading fixed, and adds the position error this σ causes (the cloud turns
+    /// about the sensor) to the fix's covariance.
+    pub sigma_rad: f64,
+}
+
+impl ImuHeading {
+    /// A heading known exactly.
+    pub fn exact(rad: f64) -> Self {
+        Self {
+            rad,
+            sigma_rad: 0.0,
+        }
     }
 }
 
@@ -582,14 +598,14 @@ impl Awr1843 {
     ///
     /// Ego-velocity: static points obey `v_r,i = −(v_x cos φ_i + v_y sin φ_i)` (sensor frame);
     /// RANSAC over point pairs rejects clutter, least squares over the inliers gives `v` and
-    /// its covariance, rotated to the world with `imu_heading_rad`. Position: the prior
+    /// its covariance, rotated to the world with the IMU's heading `imu`. Position: the prior
     /// (previous fix propagated with the velocity) is refined by point-to-surface ICP over the
     /// inliers with the heading fixed to the IMU's (see `match_map`); the covariance is the
     /// inverse of the match's information plus the prior's weak `prior_sigma_m`, so
     /// directions the map does not constrain (a bare corridor's axis, a lone end wall's
     /// width) come back with variance ≈ prior_sigma_m², plus the heading's share.
     /// Nearest: the range of the nearest inlier point a second one confirms (see `nearest`).
-    pub fn frame(&mut self, truth: &GroundTruth, imu_heading_rad: f64) -> RadarFrame {
+    pub fn frame(&mut self, truth: &GroundTruth, imu: ImuHeading) -> RadarFrame {
         let origin = truth.position_m;
         let heading = truth.heading_rad;
         let rot = Rotation2::new(heading);
@@ -663,7 +679,7 @@ impl Awr1843 {
             points[i].snr_db = 10.0 * snr.log10();
         }
         self.clutter(&mut points);
-        self.localize(truth.t_us, imu_heading_rad, points)
+        self.localize(truth.t_us, imu, points)
     }
 
     /// A multipath ghost of the return `hit` along `d`: the specular bounce off the surface
@@ -830,8 +846,8 @@ impl Awr1843 {
     }
 
     /// Ego-velocity, map match and nearest distance for the cloud `points`.
-    fn localize(&mut self, t_us: u64, heading: f64, points: Vec<RadarPoint>) -> RadarFrame {
-        let rot = Rotation2::new(heading);
+    fn localize(&mut self, t_us: u64, heading: ImuHeading, points: Vec<RadarPoint>) -> RadarFrame {
+        let rot = Rotation2::new(heading.rad);
         let (mut dirs, mut inliers) = (
             core::mem::take(&mut self.point_dirs),
             core::mem::take(&mut self.inliers),
@@ -917,7 +933,7 @@ impl Awr1843 {
     fn match_map(
         &mut self,
         prior: Vector2<f64>,
-        heading: f64,
+        heading: ImuHeading,
         rot: &Rotation2<f64>,
         points: &[RadarPoint],
         dirs: &[Vector2<f64>],
@@ -925,7 +941,8 @@ impl Awr1843 {
     ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
         let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
         let map_var = self.p.map_sigma_m.powi(2);
-        let heading_var = self.p.heading_sigma_deg.to_radians().powi(2);
+        let heading_var = heading.sigma_rad * heading.sigma_rad;
+        let heading = heading.rad;
         let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
             .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
         let mut x = prior;

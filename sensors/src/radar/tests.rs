@@ -118,7 +118,10 @@ fn points_lie_on_surfaces_or_are_flagged() {
             1.0,
             k * 7_692,
         );
-        for point in radar.frame(&truth, truth.heading_rad).points {
+        for point in radar
+            .frame(&truth, ImuHeading::exact(truth.heading_rad))
+            .points
+        {
             if point.ghost {
                 ghosts += 1;
                 continue;
@@ -152,7 +155,7 @@ fn nothing_behind_an_obstacle_is_seen() {
     let (mut beyond_ghosts, mut real) = (0, 0);
     for k in 0..100u64 {
         let truth = moving(0.0, 0.02 * k as f64, 0.0, 0.5, k * 10_000);
-        for point in radar.frame(&truth, 0.0).points {
+        for point in radar.frame(&truth, ImuHeading::exact(0.0)).points {
             let w = point.world_position(truth.position_m, 0.0);
             if point.ghost {
                 beyond_ghosts += usize::from(w.x > 3.5);
@@ -191,7 +194,7 @@ fn velocity_rmse(speed: f64) -> f64 {
             speed,
             k * 7_692,
         );
-        let frame = radar.frame(&truth, truth.heading_rad);
+        let frame = radar.frame(&truth, ImuHeading::exact(truth.heading_rad));
         let v = frame.velocity_mps.unwrap();
         sum += (v - truth.velocity_mps).norm_squared();
     }
@@ -224,12 +227,13 @@ fn radar_in(p: Awr1843Params, scene: Scene, believed_start: (f64, f64), seed: u6
 }
 
 /// Every frame `radar` takes on a straight drive at 1.11 m/s and 130 Hz from `from` along
-/// `heading`, with the truth it saw; the IMU heading it is given is `heading_error_rad` off.
+/// `heading`, with the truth it saw; the IMU heading it is given is `imu_error.rad` off, with
+/// the σ `imu_error.sigma_rad`.
 fn drive(
     mut radar: Awr1843,
     from: (f64, f64),
     heading: f64,
-    heading_error_rad: f64,
+    imu_error: ImuHeading,
     frames: u64,
 ) -> Vec<(GroundTruth, RadarFrame)> {
     (0..frames)
@@ -242,7 +246,11 @@ fn drive(
                 1.11,
                 k * 1_000_000 / 130,
             );
-            let frame = radar.frame(&truth, heading + heading_error_rad);
+            let imu = ImuHeading {
+                rad: heading + imu_error.rad,
+                ..imu_error
+            };
+            let frame = radar.frame(&truth, imu);
             (truth, frame)
         })
         .collect()
@@ -258,7 +266,7 @@ fn drive_rmse(
     seed: u64,
 ) -> (f64, Option<Matrix2<f64>>) {
     let radar = radar_in(Awr1843Params::default(), scene, from, seed);
-    let run = drive(radar, from, heading, 0.0, frames);
+    let run = drive(radar, from, heading, ImuHeading::exact(0.0), frames);
     let errors: Vec<f64> = run
         .iter()
         .filter_map(|(truth, frame)| {
@@ -281,7 +289,7 @@ fn end_wall_alone_constrains_only_the_axis() {
     // last fix that measured it, within that fix's 3σ, and x stays measured.
     for seed in 1..=5 {
         let radar = radar_in(Awr1843Params::default(), room(12.0, 8.0), (1.5, 4.0), seed);
-        let run = drive(radar, (1.5, 4.0), 0.0, 0.0, 1100);
+        let run = drive(radar, (1.5, 4.0), 0.0, ImuHeading::exact(0.0), 1100);
         let fixes: Vec<_> = run
             .iter()
             .map(|(truth, frame)| {
@@ -372,7 +380,7 @@ fn same_seed_same_frames() {
             .map(|k| {
                 radar.frame(
                     &moving(2.0 + 0.01 * k as f64, 4.0, 0.1, 1.0, k * 10_000),
-                    0.1,
+                    ImuHeading::exact(0.1),
                 )
             })
             .collect::<Vec<_>>()
@@ -407,20 +415,15 @@ fn invalid_rays_is_an_error() {
 }
 
 /// Mean normalized estimation error squared (2 dof: 2 when the covariance is honest) of the
-/// fixes in the cluttered room with the IMU heading `heading_error_deg` off, for a radar that
-/// assumes `heading_sigma_deg`.
+/// fixes in the cluttered room with the IMU heading `heading_error_deg` off, for a radar told
+/// that its σ is `heading_sigma_deg`.
 fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
-    let p = Awr1843Params {
-        heading_sigma_deg,
-        ..Awr1843Params::default()
+    let imu_error = ImuHeading {
+        rad: heading_error_deg.to_radians(),
+        sigma_rad: heading_sigma_deg.to_radians(),
     };
-    let run = drive(
-        radar_in(p, cluttered(), (1.5, 4.0), 7),
-        (1.5, 4.0),
-        0.0,
-        heading_error_deg.to_radians(),
-        520,
-    );
+    let radar = radar_in(Awr1843Params::default(), cluttered(), (1.5, 4.0), 7);
+    let run = drive(radar, (1.5, 4.0), 0.0, imu_error, 520);
     let (mut sum, mut n) = (0.0, 0);
     for (truth, frame) in &run {
         if let (Some(fix), Some(cov)) = (frame.fix, frame.position_cov_m2) {
@@ -459,7 +462,7 @@ fn a_lost_match_finds_the_map_again() {
             radar_in(p, cluttered(), start, 3),
             (1.5, 4.0),
             0.0,
-            0.0,
+            ImuHeading::exact(0.0),
             130,
         );
         let (truth, frame) = run.last().unwrap();
@@ -508,7 +511,10 @@ fn false_alarms_are_not_obstacles() {
     let mut radar = Awr1843::new(p, scene, at, 5).unwrap();
     let mut nearest_seen = f64::INFINITY;
     for k in 0..300u64 {
-        let frame = radar.frame(&moving(at.x, at.y, 0.0, 0.0, k * 10_000), 0.0);
+        let frame = radar.frame(
+            &moving(at.x, at.y, 0.0, 0.0, k * 10_000),
+            ImuHeading::exact(0.0),
+        );
         if let Some(d) = frame.nearest_m {
             nearest_seen = nearest_seen.min(d);
         }
