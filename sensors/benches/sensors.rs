@@ -65,38 +65,56 @@ fn e2() -> Scene {
     }
 }
 
-fn truth(k: u64, speed: f64) -> GroundTruth {
-    let s = speed * k as f64 / 130.0;
-    let heading = 0.3 * (s * 0.5).sin();
+/// Frames of the benchmark's drive: one lap of an ellipse at 130 Hz.
+const LAP_FRAMES: u64 = 1024;
+
+/// The truth at frame `k` of a lap around an ellipse through the room's middle (semi-axes
+/// 2.2 m and 0.5 m about (6, 4), clear of every obstacle; ≈1.3 m/s): smooth and consistent, so
+/// the radar's localization stays on track as it does in the simulator.
+fn truth(k: u64) -> GroundTruth {
+    let (a, b) = (2.2, 0.5);
+    let rate = std::f64::consts::TAU * 130.0 / LAP_FRAMES as f64; // rad/s along the ellipse
+    let phi = rate * (k % LAP_FRAMES) as f64 / 130.0;
+    let (s, c) = phi.sin_cos();
+    let velocity = Vector2::new(-a * s, b * c) * rate;
+    let accel = Vector2::new(-a * c, -b * s) * (rate * rate);
+    let heading = velocity.y.atan2(velocity.x);
+    let (hs, hc) = heading.sin_cos();
     GroundTruth {
-        t_us: k * 7_692,
-        position_m: Point2::new(1.5 + s % 8.0, 4.0 + 0.5 * (s * 0.7).sin()),
+        t_us: 0, // set by the benchmark loop
+        position_m: Point2::new(6.0 + a * c, 4.0 + b * s),
         heading_rad: heading,
-        velocity_mps: Vector2::new(heading.cos(), heading.sin()) * speed,
-        accel_body_mps2: Vector2::new(0.1, 0.02),
-        yaw_rate_radps: 0.05,
+        velocity_mps: velocity,
+        accel_body_mps2: Vector2::new(hc * accel.x + hs * accel.y, -hs * accel.x + hc * accel.y),
+        yaw_rate_radps: (velocity.x * accel.y - velocity.y * accel.x) / velocity.norm_squared(),
     }
 }
 
 fn benches(c: &mut Criterion) {
     let scene = e2();
-    let truths: Vec<GroundTruth> = (0..1024).map(|k| truth(k, 1.11)).collect();
+    // One lap, computed before any timing; frame k beyond the lap repeats it with its own
+    // (increasing) time.
+    let lap: Vec<GroundTruth> = (0..LAP_FRAMES).map(truth).collect();
+    let at = |k: u64, period_us: u64| GroundTruth {
+        t_us: k * period_us,
+        ..lap[(k % LAP_FRAMES) as usize]
+    };
 
     let Ok(mut radar) = Awr1843::new(
         Awr1843Params::default(),
         scene.clone(),
-        truths[0].position_m,
+        lap[0].position_m,
         1,
     ) else {
         eprintln!("default radar parameters rejected");
         return;
     };
-    let mut k = 0;
+    let mut k = 0u64;
     c.bench_function("radar_frame_e2_default_rays", |b| {
         b.iter(|| {
-            let t = &truths[k % truths.len()];
+            let t = at(k, 1_000_000 / 130);
             k += 1;
-            black_box(radar.frame(black_box(t), ImuHeading::exact(t.heading_rad)))
+            black_box(radar.frame(black_box(&t), ImuHeading::exact(t.heading_rad)))
         });
     });
 
@@ -110,11 +128,10 @@ fn benches(c: &mut Criterion) {
         eprintln!("default UWB parameters rejected");
         return;
     };
-    let mut k = 0;
+    let mut k = 0u64;
     c.bench_function("uwb_fix_e2_4_anchors", |b| {
         b.iter(|| {
-            let mut t = truths[k % truths.len()];
-            t.t_us = k as u64 * 100_000;
+            let t = at(k, 100_000);
             k += 1;
             black_box(uwb.measure(black_box(&t), &scene))
         });
@@ -124,12 +141,12 @@ fn benches(c: &mut Criterion) {
         eprintln!("default IMU parameters rejected");
         return;
     };
-    let mut k = 0;
+    let mut k = 0u64;
     c.bench_function("imu_sample", |b| {
         b.iter(|| {
-            let t = &truths[k % truths.len()];
+            let t = at(k, 1_000);
             k += 1;
-            black_box(imu.sample(black_box(t)))
+            black_box(imu.sample(black_box(&t)))
         });
     });
 }

@@ -134,10 +134,30 @@ const OUTSIDE_MARGIN_M: f64 = 1e-9;
 pub(crate) struct Fan {
     pub half_fov_rad: f64,
     pub step_rad: f64,
+    /// 1 / `step_rad`, rays per rad (a multiplication where a ray index is sought).
+    pub rays_per_rad: f64,
     pub rays: usize,
 }
 
 impl Fan {
+    /// `rays` (at least 2) over ±`half_fov_rad`.
+    pub(crate) fn new(half_fov_rad: f64, rays: usize) -> Self {
+        let step_rad = 2.0 * half_fov_rad / (rays - 1) as f64;
+        Self {
+            half_fov_rad,
+            step_rad,
+            rays_per_rad: 1.0 / step_rad,
+            rays,
+        }
+    }
+
+    /// The fractional ray index of `azimuth_rad` (sensor frame): 0 at −half_fov, `rays` − 1
+    /// at +half_fov.
+    #[inline]
+    pub(crate) fn index(&self, azimuth_rad: f64) -> f64 {
+        (azimuth_rad + self.half_fov_rad) * self.rays_per_rad
+    }
+
     /// Azimuth of ray `j` in the sensor frame, rad.
     #[inline]
     pub(crate) fn azimuth(&self, j: usize) -> f64 {
@@ -147,8 +167,8 @@ impl Fan {
     /// Rays whose azimuth may fall in `[lo, hi]` (sensor frame), with one ray of margin.
     #[inline]
     fn rays_in(&self, lo: f64, hi: f64) -> core::ops::Range<usize> {
-        let first = ceil((lo + self.half_fov_rad) / self.step_rad - 1.0).max(0.0);
-        let last = floor((hi + self.half_fov_rad) / self.step_rad + 1.0);
+        let first = ceil(self.index(lo) - 1.0).max(0.0);
+        let last = floor(self.index(hi) + 1.0);
         if last < 0.0 || first >= self.rays as f64 {
             return 0..0;
         }
@@ -360,11 +380,7 @@ mod tests {
         // Second method: the generic per-ray cast of `Scene` must agree with the fan.
         let s = scene();
         let map = RadarMap::new(&s);
-        let fan = Fan {
-            half_fov_rad: 60f64.to_radians(),
-            step_rad: 1f64.to_radians(),
-            rays: 121,
-        };
+        let fan = Fan::new(60f64.to_radians(), 121);
         for (o, heading) in [
             ((1.0, 1.0), 0.3),
             ((6.5, 3.0), 2.5),

@@ -329,6 +329,8 @@ struct SurfaceLine {
 struct SurfaceCache {
     origin: Vector2<f64>,
     heading_rad: f64,
+    /// cos and sin of `heading_rad`.
+    heading_cos_sin: (f64, f64),
     /// Whether the lines were ever cast.
     valid: bool,
     dirs: Vec<Vector2<f64>>,
@@ -346,6 +348,7 @@ impl SurfaceCache {
         Self {
             origin: Vector2::zeros(),
             heading_rad: 0.0,
+            heading_cos_sin: (1.0, 0.0),
             valid: false,
             dirs: vec![Vector2::zeros(); rays],
             hits: vec![FanHit::NONE; rays],
@@ -397,6 +400,7 @@ impl SurfaceCache {
             };
         }
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
+        self.heading_cos_sin = (rot.matrix()[(0, 0)], rot.matrix()[(1, 0)]);
     }
 
     /// The line point `world` is paired with: of the ray through it (seen from `origin`)
@@ -405,14 +409,16 @@ impl SurfaceCache {
     /// a corner or an edge, where the point could lie on either side and pairing it with
     /// the side the estimate favours would only reinforce the estimate's error.
     fn pair(&self, fan: &Fan, world: Vector2<f64>) -> Option<(Vector2<f64>, f64)> {
+        // In the cast's sensor frame, where the bearing needs no wrapping.
         let rel = world - self.origin;
-        let bearing = map::wrap_angle(map::fast_atan2(rel.y, rel.x) - self.heading_rad);
-        let j = crate::round((bearing + fan.half_fov_rad) / fan.step_rad);
-        let last = fan.rays - 1;
-        if !(0.0..=last as f64).contains(&j) {
+        let (c, s) = self.heading_cos_sin;
+        let bearing = map::fast_atan2(-s * rel.x + c * rel.y, c * rel.x + s * rel.y);
+        // The nearest ray (rounded by truncation of a non-negative value).
+        let index = fan.index(bearing) + 0.5;
+        if !(0.0..fan.rays as f64).contains(&index) {
             return None;
         }
-        let j = j as usize;
+        let (j, last) = (index as usize, fan.rays - 1);
         let candidates = &self.lines[j.saturating_sub(1)..=(j + 1).min(last)];
         let surface = self.lines[j].surface;
         if surface == u32::MAX || candidates.iter().any(|c| c.surface != surface) {
@@ -485,11 +491,7 @@ impl Awr1843 {
             "finite coordinates",
         )?;
         let half = p.half_fov_deg.to_radians();
-        let fan = Fan {
-            half_fov_rad: half,
-            step_rad: 2.0 * half / (p.rays - 1) as f64,
-            rays: p.rays,
-        };
+        let fan = Fan::new(half, p.rays);
         let ray_dirs: Vec<Vector2<f64>> = (0..p.rays)
             .map(|j| Vector2::new(fan.azimuth(j).cos(), fan.azimuth(j).sin()))
             .collect();
@@ -553,31 +555,30 @@ impl Awr1843 {
         crate::round(v / bin) * bin
     }
 
-    /// Doppler as reported: noise, Doppler bins, wrap into [−v_max, v_max); `sqrt_snr` is
+    /// Doppler as reported: noise, Doppler bins, wrap into [−v_max, v_max); `inv_sqrt_snr` is
     /// the square root of the linear SNR.
     #[inline]
-    fn doppler(&mut self, radial_mps: f64, sqrt_snr: f64) -> f64 {
+    fn doppler(&mut self, radial_mps: f64, inv_sqrt_snr: f64) -> f64 {
         let dv = self.p.velocity_resolution_mps;
         let n: f64 = self.rng.sample(StandardNormal);
-        let v = Self::on_bins(radial_mps + CRLB_BIN_FACTOR * dv / sqrt_snr * n, dv);
-        let span = 2.0 * self.p.max_velocity_mps;
-        v - span * floor((v + self.p.max_velocity_mps) / span)
+        let v = Self::on_bins(radial_mps + CRLB_BIN_FACTOR * dv * inv_sqrt_snr * n, dv);
+        let v_max = self.p.max_velocity_mps;
+        if (-v_max..v_max).contains(&v) {
+            v // the usual case: no wrap, and no float-to-integer round trip
+        } else {
+            let span = 2.0 * v_max;
+            v - span * floor((v + v_max) / span)
+        }
     }
 
-    /// Range and azimuth as reported for a return at `range_m` on ray `ray`, linear `snr`
-    /// (`sqrt_snr` its square root).
+    /// Range and azimuth as reported for a return at `range_m` on ray `ray`; `inv_sqrt_snr`
+    /// is 1/√SNR (linear).
     #[inline]
-    fn measure(
-        &mut self,
-        range_m: f64,
-        ray: usize,
-        snr: f64,
-        sqrt_snr: f64,
-    ) -> (f64, f64, PointNoise) {
+    fn measure(&mut self, range_m: f64, ray: usize, inv_sqrt_snr: f64) -> (f64, f64, PointNoise) {
         let dr = self.p.range_resolution_m;
         let azimuth_rad = self.fan.azimuth(ray);
-        let sigma_r = CRLB_BIN_FACTOR * dr / sqrt_snr;
-        let sigma_a2 = self.azimuth_floor2 + self.azimuth_crlb2[ray] / snr;
+        let sigma_r = CRLB_BIN_FACTOR * dr * inv_sqrt_snr;
+        let sigma_a2 = self.azimuth_floor2 + self.azimuth_crlb2[ray] * inv_sqrt_snr * inv_sqrt_snr;
         let (n_r, n_a): (f64, f64) = (
             self.rng.sample(StandardNormal),
             self.rng.sample(StandardNormal),
@@ -638,9 +639,9 @@ impl Awr1843 {
                 continue;
             }
             let radial = -v_sensor.dot(&self.ray_dirs[j]);
-            let sqrt_snr = snr.sqrt();
-            let (range, azimuth, noise) = self.measure(hit.distance_m, j, snr, sqrt_snr);
-            let radial_mps = self.doppler(radial, sqrt_snr);
+            let inv_sqrt_snr = 1.0 / snr.sqrt();
+            let (range, azimuth, noise) = self.measure(hit.distance_m, j, inv_sqrt_snr);
+            let radial_mps = self.doppler(radial, inv_sqrt_snr);
             let n_points = points.len();
             match (last, points.last_mut()) {
                 // Neighbouring ray in the same range bin: one resolution cell, one point.
@@ -720,9 +721,9 @@ impl Awr1843 {
             return;
         }
         // The radar cannot tell a ghost from a surface: same noise model as a direct return.
-        let sqrt_snr = snr.sqrt();
-        let (range, azimuth, noise) = self.measure(total, ray, snr, sqrt_snr);
-        let radial_mps = self.doppler(radial, sqrt_snr);
+        let inv_sqrt_snr = 1.0 / snr.sqrt();
+        let (range, azimuth, noise) = self.measure(total, ray, inv_sqrt_snr);
+        let radial_mps = self.doppler(radial, inv_sqrt_snr);
         points.push(RadarPoint {
             range_m: range,
             azimuth_rad: azimuth,
