@@ -5,11 +5,10 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use feel_fusion::{ImuSample, TimeUs};
+use feel_fusion::{Fix, ImuSample, TimeUs};
 use feel_sensors::GroundTruth;
 use feel_sensors::radar::RadarFrame;
 use feel_sensors::uwb::UwbMeasurement;
-use nalgebra::Vector2;
 
 use crate::runner::{ObserveError, Observer, TickView};
 
@@ -186,13 +185,7 @@ impl Observer for SamplesWriter {
             ))?;
         }
         if let Some(f) = &m.fix {
-            let fields = FixFields(
-                f.t_us,
-                f.t_meas_us,
-                f.position_m,
-                f.velocity_mps,
-                f.position_var_m2,
-            );
+            let fields = FixFields(f);
             self.uwb
                 .line(format_args!("{fields},{}\n", m.ranges.len()))?;
         }
@@ -218,13 +211,7 @@ impl Observer for SamplesWriter {
             ))?;
         }
         if let Some(f) = &frame.fix {
-            let fields = FixFields(
-                f.t_us,
-                f.t_meas_us,
-                f.position_m,
-                f.velocity_mps,
-                f.position_var_m2,
-            );
+            let fields = FixFields(f);
             self.radar.line(format_args!(
                 "{fields},{},{}\n",
                 frame
@@ -251,11 +238,18 @@ impl Observer for SamplesWriter {
 }
 
 /// The columns a UWB and a radar fix share: `t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y`.
-struct FixFields(TimeUs, TimeUs, Vector2<f64>, Vector2<f64>, Vector2<f64>);
+struct FixFields<'a>(&'a Fix<f64>);
 
-impl std::fmt::Display for FixFields {
+impl std::fmt::Display for FixFields<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let Self(t_us, t_meas_us, p, v, var) = self;
+        let Fix {
+            t_us,
+            t_meas_us,
+            position_m: p,
+            velocity_mps: v,
+            position_var_m2: var,
+            ..
+        } = self.0;
         write!(
             f,
             "{t_us},{t_meas_us},{:.4},{:.4},{:.4},{:.4},{:.6},{:.6}",

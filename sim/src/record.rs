@@ -295,15 +295,6 @@ fn material_name(material: Material) -> &'static str {
     }
 }
 
-const MATERIALS: [Material; 6] = [
-    Material::Concrete,
-    Material::Drywall,
-    Material::Wood,
-    Material::Metal,
-    Material::Glass,
-    Material::Plant,
-];
-
 fn to_f32(p: Point2<f64>) -> [f32; 2] {
     [p.x as f32, p.y as f32]
 }
@@ -481,7 +472,7 @@ impl Recorder {
                 .with_radii([Radius::new_ui_points(0.5)])
                 .with_draw_order(Layer::Grid.order()),
         )?;
-        for material in MATERIALS {
+        for material in Material::ALL {
             let mut strips: Vec<Vec<[f32; 2]>> = scene
                 .segments
                 .iter()

@@ -270,6 +270,32 @@ struct PointNoise {
     azimuth_var_rad2: f64,
 }
 
+/// Taylor coefficients of sin x / x and of cos x in powers of x², lowest first, to x¹⁶ and
+/// x¹⁸.
+const SIN_SERIES: [f64; 9] = [
+    1.0,
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+];
+const COS_SERIES: [f64; 10] = [
+    1.0,
+    -0.5,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+    -1.0 / 6_402_373_705_728_000.0,
+];
+
 /// The unit vector at angle `a`, rad. Inside ±1.2 rad (the ±60° field of view and its
 /// azimuth noise) by the Taylor series of sine and cosine to x¹⁷ and x¹⁸, whose remainders
 /// stay below 3e-16 there: a quarter of the cost of libm's `sin_cos`, once per point and
@@ -281,27 +307,8 @@ fn unit_at(a: f64) -> Vector2<f64> {
         return Vector2::new(cos, sin);
     }
     let x2 = a * a;
-    let sin = a
-        * (1.0
-            + x2 * (-1.0 / 6.0
-                + x2 * (1.0 / 120.0
-                    + x2 * (-1.0 / 5040.0
-                        + x2 * (1.0 / 362_880.0
-                            + x2 * (-1.0 / 39_916_800.0
-                                + x2 * (1.0 / 6_227_020_800.0
-                                    + x2 * (-1.0 / 1_307_674_368_000.0
-                                        + x2 * (1.0 / 355_687_428_096_000.0)))))))));
-    let cos = 1.0
-        + x2 * (-0.5
-            + x2 * (1.0 / 24.0
-                + x2 * (-1.0 / 720.0
-                    + x2 * (1.0 / 40_320.0
-                        + x2 * (-1.0 / 3_628_800.0
-                            + x2 * (1.0 / 479_001_600.0
-                                + x2 * (-1.0 / 87_178_291_200.0
-                                    + x2 * (1.0 / 20_922_789_888_000.0
-                                        + x2 * (-1.0 / 6_402_373_705_728_000.0)))))))));
-    Vector2::new(cos, sin)
+    let horner = |series: &[f64]| series.iter().rev().fold(0.0, |acc, &c| acc * x2 + c);
+    Vector2::new(horner(&COS_SERIES), a * horner(&SIN_SERIES))
 }
 
 /// `x.powi(n)` out of line, so the optimizer keeps the product for the usual exponent 2
