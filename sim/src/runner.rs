@@ -10,7 +10,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use feel_fusion::{Asa, Estimator, EstimatorConfig, ImuSample, TimeUs};
+use feel_fusion::{Asa, Estimator, EstimatorConfig, GyroErrors, ImuSample, TimeUs};
 use feel_sensors::imu::{Mpu6050, Mpu6050Params};
 use feel_sensors::power::PowerModel;
 use feel_sensors::radar::{Awr1843, Awr1843Params, ImuHeading, RadarFrame};
@@ -336,7 +336,8 @@ pub fn run_profiled(
     let (start_position, start_heading) = scenario.track.start_pose();
 
     let mut vehicle = VehicleSim::new(scenario).map_err(|e| RunError::Vehicle(e.to_string()))?;
-    let mut imu = Mpu6050::new(Mpu6050Params::default(), seed)?;
+    let imu_params = Mpu6050Params::default();
+    let mut imu = Mpu6050::new(imu_params, seed)?;
     let uwb_params = Dwm1001Params::default();
     let uwb_latency_us = uwb_params.latency_us;
     let mut uwb = Dwm1001::new(uwb_params, &scenario.world.anchors, seed)?;
@@ -345,7 +346,15 @@ pub fn run_profiled(
     let mut radar = Awr1843::new(radar_params, scene.clone(), start_position, seed)?;
     let power = PowerModel::default();
 
-    let config = EstimatorConfig::<f64>::default();
+    // The heading's error model is the simulated gyro's own datasheet (the ± scale tolerance
+    // read as uniform), so the two cannot drift apart.
+    let config = EstimatorConfig::<f64> {
+        gyro: GyroErrors {
+            scale_sigma: imu_params.scale_tolerance / 3f64.sqrt(),
+            noise_density_radps_rthz: imu_params.gyro_noise_dps_rthz.to_radians(),
+        },
+        ..EstimatorConfig::default()
+    };
     let calibration_us = (scenario.calibration_s * 1e6).round() as TimeUs;
     let mut estimators = scenario
         .estimators

@@ -104,8 +104,9 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
     if w <= -PI { w + TAU } else { w }
 }
 
-/// atan2 within 2.1e-4 rad (polynomial of atan on [0, 1]); only used to find which rays
-/// of the fan a primitive covers, with a margin of one ray.
+/// atan2 within 2.1e-4 rad (polynomial of atan on [0, 1]); only used to find rays, 0.023 rad
+/// apart: which rays of the fan a primitive covers (with a margin of one ray), and which ray a
+/// point lies on for the map match's pairing.
 #[inline]
 pub(crate) fn fast_atan2(y: f64, x: f64) -> f64 {
     use core::f64::consts::{FRAC_PI_2, PI};
