@@ -206,7 +206,7 @@ impl Observer for SamplesWriter {
                 w.x,
                 w.y,
                 p.radial_mps,
-                p.snr_db,
+                p.snr_db(),
                 u8::from(p.ghost)
             ))?;
         }

@@ -98,7 +98,7 @@ impl Observer for RecordingObserver {
                     p.range_m * p.azimuth_rad.sin(),
                 ),
                 radial_mps: p.radial_mps,
-                snr_db: p.snr_db,
+                snr_db: p.snr_db(),
                 ghost: p.ghost,
             }));
         let fix = frame.fix.map(|f| point(f.position_m));

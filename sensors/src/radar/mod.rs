@@ -71,6 +71,11 @@ pub struct Awr1843Params {
     pub ransac_iterations: usize,
     /// RANSAC inlier band on the radial velocity, m/s.
     pub ransac_threshold_mps: f64,
+    /// Fewest Doppler inliers for an ego-velocity. Three fit the two unknowns with one check
+    /// to spare, and in a sparse frame (a wall close ahead merges into two or three points,
+    /// the rest ghosts and clutter) three chance agreements gave a confident velocity 1 m/s
+    /// off; four leave two checks.
+    pub min_doppler_inliers: usize,
     /// ICP iterations of the map match.
     pub icp_iterations: usize,
     /// ICP gate on a point's distance from its surface in the first iteration, m (halved
@@ -111,6 +116,7 @@ impl Default for Awr1843Params {
             clutter_per_frame: 1.0,
             ransac_iterations: 16,
             ransac_threshold_mps: 0.12,
+            min_doppler_inliers: 4,
             icp_iterations: 6,
             icp_gate_m: 0.5,
             recovery_gate_m: 2.0,
@@ -187,6 +193,13 @@ impl Awr1843Params {
             "at least 2",
         )?;
         require(
+            self.min_doppler_inliers >= 3,
+            SENSOR,
+            "min_doppler_inliers",
+            self.min_doppler_inliers as f64,
+            "at least 3",
+        )?;
+        require(
             self.icp_iterations >= 1,
             SENSOR,
             "icp_iterations",
@@ -233,13 +246,18 @@ pub struct RadarPoint {
     pub azimuth_rad: f64,
     /// Radial velocity, m/s (positive: receding), on the Doppler bins, wrapped at ±v_max.
     pub radial_mps: f64,
-    /// Detection SNR, dB.
-    pub snr_db: f64,
+    /// Detection SNR, linear power ratio (see [`RadarPoint::snr_db`]).
+    pub snr: f64,
     /// Ground truth: a multipath ghost or clutter, not a surface (for display and tests).
     pub ghost: bool,
 }
 
 impl RadarPoint {
+    /// Detection SNR, dB.
+    pub fn snr_db(&self) -> f64 {
+        10.0 * self.snr.log10()
+    }
+
     /// The point in the world frame for a radar at `position_m` looking along `heading_rad`.
     pub fn world_position(&self, position_m: Point2<f64>, heading_rad: f64) -> Point2<f64> {
         let a = heading_rad + self.azimuth_rad;
@@ -319,13 +337,26 @@ fn powi_cold(x: f64, n: i32) -> f64 {
     x.powi(n)
 }
 
-/// A map surface as the match sees it along one ray: a point on it, m, its unit normal, and
-/// which primitive it is (`u32::MAX`: the ray meets nothing).
+/// How the match may pair a point that falls on a ray, decided once per cast from the ray
+/// and its two neighbours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pairing {
+    /// The three rays meet different surfaces (a corner or an edge: the point could lie on
+    /// either side, and pairing it with the side the estimate favours would only reinforce
+    /// the estimate's error), or nothing.
+    Refused,
+    /// The three rays meet one flat surface: its line.
+    Flat,
+    /// The three rays meet one disc: the nearest of their three tangent lines.
+    Curved,
+}
+
+/// A map surface as the match sees it along one ray: a point on it, m, and its unit normal.
 #[derive(Clone, Copy, Debug)]
 struct SurfaceLine {
     point: Vector2<f64>,
     normal: Vector2<f64>,
-    surface: u32,
+    pairing: Pairing,
 }
 
 /// The fan cast from `origin` at `heading_rad` for the match's association, one
@@ -363,7 +394,7 @@ impl SurfaceCache {
                 SurfaceLine {
                     point: Vector2::zeros(),
                     normal: Vector2::zeros(),
-                    surface: u32::MAX,
+                    pairing: Pairing::Refused,
                 };
                 rays
             ],
@@ -399,22 +430,39 @@ impl SurfaceCache {
             max_range_m,
             &mut self.hits,
         );
-        for ((line, hit), d) in self.lines.iter_mut().zip(&self.hits).zip(&self.dirs) {
+        let last = self.hits.len() - 1;
+        for (j, (line, (hit, d))) in self
+            .lines
+            .iter_mut()
+            .zip(self.hits.iter().zip(&self.dirs))
+            .enumerate()
+        {
+            let neighbours = [
+                &self.hits[j.saturating_sub(1)],
+                &self.hits[(j + 1).min(last)],
+            ];
+            let pairing =
+                if hit.surface == u32::MAX || neighbours.iter().any(|n| n.surface != hit.surface) {
+                    Pairing::Refused
+                } else if neighbours.iter().all(|n| n.normal == hit.normal) {
+                    Pairing::Flat
+                } else {
+                    Pairing::Curved
+                };
             *line = SurfaceLine {
                 point: x + d * hit.distance_m.min(max_range_m),
                 normal: hit.normal,
-                surface: hit.surface,
+                pairing,
             };
         }
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
         self.heading_cos_sin = (rot.matrix()[(0, 0)], rot.matrix()[(1, 0)]);
     }
 
-    /// The line point `world` is paired with: of the ray through it (seen from `origin`)
-    /// and that ray's two neighbours, which must all meet one surface, the line nearest
-    /// the point, as (normal, signed distance m). `None`: outside the fan, nothing there, or
-    /// a corner or an edge, where the point could lie on either side and pairing it with
-    /// the side the estimate favours would only reinforce the estimate's error.
+    /// The line point `world` is paired with, as (normal, signed distance m): that of the
+    /// ray through it (seen from `origin`), or for a disc the nearest of that ray's and its
+    /// neighbours' tangent lines. `None`: outside the fan, or a ray whose pairing is
+    /// [`Pairing::Refused`].
     fn pair(&self, fan: &Fan, world: Vector2<f64>) -> Option<(Vector2<f64>, f64)> {
         // In the cast's sensor frame, where the bearing needs no wrapping.
         let rel = world - self.origin;
@@ -425,17 +473,17 @@ impl SurfaceCache {
         if !(0.0..fan.rays as f64).contains(&index) {
             return None;
         }
-        let (j, last) = (index as usize, fan.rays - 1);
-        let candidates = &self.lines[j.saturating_sub(1)..=(j + 1).min(last)];
-        let surface = self.lines[j].surface;
-        if surface == u32::MAX || candidates.iter().any(|c| c.surface != surface) {
-            return None;
+        let j = index as usize;
+        let line = &self.lines[j];
+        let distance = |l: &SurfaceLine| (l.normal, l.normal.dot(&(world - l.point)));
+        match line.pairing {
+            Pairing::Refused => None,
+            Pairing::Flat => Some(distance(line)),
+            Pairing::Curved => self.lines[j.saturating_sub(1)..=(j + 1).min(fan.rays - 1)]
+                .iter()
+                .map(distance)
+                .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())),
         }
-        // The candidates' normals differ on a disc; the nearest line wins.
-        candidates
-            .iter()
-            .map(|c| (c.normal, c.normal.dot(&(world - c.point))))
-            .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
     }
 }
 
@@ -455,6 +503,8 @@ pub struct Awr1843 {
     azimuth_floor2: f64,
     /// Linear reflectivity per material (index `Material as usize`).
     reflectivity: [f64; Material::ALL.len()],
+    /// |Γ| = √reflectivity per material: the specular coefficient at normal incidence.
+    gamma: [f64; Material::ALL.len()],
     snr_1m: f64,
     ln_pfa: f64,
     // Per-frame scratch.
@@ -468,9 +518,6 @@ pub struct Awr1843 {
     /// (normal, residual m, variance m²) of every pair of the match's last iteration.
     pairs: Vec<(Vector2<f64>, f64, f64)>,
     noise: Vec<PointNoise>,
-    /// (point index, linear SNR) of every direct point, its `snr_db` filled in at the end of
-    /// the cloud (merged returns keep the strongest).
-    direct_snr: Vec<(usize, f64)>,
     /// Prior: time, µs, position, velocity (world frame).
     prior: (u64, Vector2<f64>, Vector2<f64>),
     /// Frames in a row without a position fix (widens the match's gate).
@@ -518,6 +565,7 @@ impl Awr1843 {
             azimuth_crlb2,
             azimuth_floor2: p.azimuth_floor_deg.to_radians().powi(2),
             reflectivity,
+            gamma: reflectivity.map(f64::sqrt),
             snr_1m: 10f64.powf(p.snr_1m_db / 10.0),
             ln_pfa: p.false_alarm_probability.ln(),
             world_dirs: vec![Vector2::zeros(); p.rays],
@@ -527,7 +575,6 @@ impl Awr1843 {
             inliers: Vec::new(),
             pairs: Vec::new(),
             noise: Vec::new(),
-            direct_snr: Vec::new(),
             prior: (0, start_position_m.coords, Vector2::zeros()),
             frames_lost: 0,
             p,
@@ -632,7 +679,6 @@ impl Awr1843 {
         // Room for a return per ray and a few ghosts and false alarms: no reallocation.
         let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays + 16);
         self.noise.clear();
-        self.direct_snr.clear();
         let mut last: Option<(usize, f64)> = None; // (ray, linear SNR) of the last direct point
         for j in 0..self.p.rays {
             let hit = self.hits[j];
@@ -649,7 +695,6 @@ impl Awr1843 {
             let inv_sqrt_snr = 1.0 / snr.sqrt();
             let (range, azimuth, noise) = self.measure(hit.distance_m, j, inv_sqrt_snr);
             let radial_mps = self.doppler(radial, inv_sqrt_snr);
-            let n_points = points.len();
             match (last, points.last_mut()) {
                 // Neighbouring ray in the same range bin: one resolution cell, one point.
                 (Some((lj, ls)), Some(prev))
@@ -658,23 +703,20 @@ impl Awr1843 {
                 {
                     let w = snr / (snr + ls);
                     prev.azimuth_rad += w * (azimuth - prev.azimuth_rad);
+                    // The strongest return speaks for the cell (the previous ray's ghost, when
+                    // that is the last point, takes the SNR too).
                     if snr > ls {
                         prev.radial_mps = radial_mps;
-                        match self.direct_snr.last_mut() {
-                            Some(strongest) if strongest.0 + 1 == n_points => strongest.1 = snr,
-                            // The last point is the previous ray's ghost: it takes the SNR now.
-                            _ => prev.snr_db = 10.0 * snr.log10(),
-                        }
+                        prev.snr = snr;
                     }
                     last = Some((j, snr.max(ls)));
                 }
                 _ => {
-                    self.direct_snr.push((points.len(), snr));
                     points.push(RadarPoint {
                         range_m: range,
                         azimuth_rad: azimuth,
                         radial_mps,
-                        snr_db: 0.0, // filled in below, once the cell's strongest return is known
+                        snr,
                         ghost: false,
                     });
                     self.noise.push(noise);
@@ -682,9 +724,6 @@ impl Awr1843 {
                 }
             }
             self.ghost(origin, d, hit, cos_inc, j, radial, &mut points);
-        }
-        for &(i, snr) in &self.direct_snr {
-            points[i].snr_db = 10.0 * snr.log10();
         }
         self.clutter(&mut points);
         self.localize(truth.t_us, imu, points)
@@ -706,7 +745,7 @@ impl Awr1843 {
         points: &mut Vec<RadarPoint>,
     ) {
         // Specular coefficient from |Γ| at normal incidence to 1 at grazing.
-        let gamma = self.reflectivity[hit.material as usize].sqrt();
+        let gamma = self.gamma[hit.material as usize];
         let specular = gamma + (1.0 - gamma) * (1.0 - cos_inc);
         let u: f64 = self.rng.random();
         if u >= self.p.multipath_probability * specular {
@@ -735,7 +774,7 @@ impl Awr1843 {
             range_m: range,
             azimuth_rad: azimuth,
             radial_mps,
-            snr_db: 10.0 * snr.log10(),
+            snr,
             ghost: true,
         });
         self.noise.push(noise);
@@ -763,7 +802,8 @@ impl Awr1843 {
                     (2.0 * v - 1.0) * self.p.max_velocity_mps,
                     self.p.velocity_resolution_mps,
                 ),
-                snr_db: 10.0 * threshold_snr.log10() + 3.0 * e,
+                // 3 dB per unit of an exponential above the threshold.
+                snr: threshold_snr * 10f64.powf(0.3 * e),
                 ghost: true,
             });
             // A false alarm fills one resolution cell uniformly.
@@ -777,8 +817,8 @@ impl Awr1843 {
     }
 
     /// Ego-velocity by RANSAC + least squares: `(v, covariance)` in the sensor frame and the
-    /// inlier mask in `inliers`; `None` (and every point an inlier) with fewer than three
-    /// consistent points.
+    /// inlier mask in `inliers`; `None` (and every point an inlier) with fewer than
+    /// `min_doppler_inliers` consistent points.
     fn ego_velocity(
         &mut self,
         points: &[RadarPoint],
@@ -788,7 +828,7 @@ impl Awr1843 {
         let n = points.len();
         inliers.clear();
         inliers.resize(n, true);
-        if n < 3 {
+        if n < self.p.min_doppler_inliers {
             return None;
         }
         let thr = self.p.ransac_threshold_mps;
@@ -832,7 +872,7 @@ impl Awr1843 {
             atb -= u * p.radial_mps;
             m += 1;
         }
-        if m < 3 {
+        if m < self.p.min_doppler_inliers {
             inliers.fill(true);
             return None;
         }

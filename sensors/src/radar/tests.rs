@@ -98,7 +98,7 @@ fn surface_distance(scene: &Scene, p: Point2<f64>) -> f64 {
 /// Four-σ position tolerance of a point: half a range bin plus the documented azimuth noise
 /// (floor and Cramér–Rao term at the point's SNR, resolution widened by 1/cos 60° at worst).
 fn tolerance(p: &Awr1843Params, point: &RadarPoint) -> f64 {
-    let snr = 10f64.powf(point.snr_db / 10.0);
+    let snr = point.snr;
     let res = 2.0 * p.azimuth_resolution_deg.to_radians();
     let sigma_az = (p.azimuth_floor_deg.to_radians().powi(2) + (0.551 * res).powi(2) / snr).sqrt();
     p.range_resolution_m + 4.0 * point.range_m * sigma_az
@@ -173,7 +173,9 @@ fn nothing_behind_an_obstacle_is_seen() {
     assert!(beyond_ghosts > 0);
 }
 
-/// RMS world-frame ego-velocity error over random poses of the cluttered room at `speed`.
+/// RMS world-frame ego-velocity error over random poses of the cluttered room at `speed`,
+/// over the frames that give a velocity; each pose must give one but for a few sparse views
+/// (a wall close ahead).
 fn velocity_rmse(speed: f64) -> f64 {
     let mut radar = Awr1843::new(
         Awr1843Params::default(),
@@ -183,7 +185,7 @@ fn velocity_rmse(speed: f64) -> f64 {
     )
     .unwrap();
     let mut rng = crate::rng::stream(99, "poses");
-    let mut sum = 0.0;
+    let (mut sum, mut fits) = (0.0, 0usize);
     let n = 400;
     for k in 0..n {
         let (x, y, h): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
@@ -195,10 +197,16 @@ fn velocity_rmse(speed: f64) -> f64 {
             k * 7_692,
         );
         let frame = radar.frame(&truth, ImuHeading::exact(truth.heading_rad));
-        let v = frame.velocity_mps.unwrap();
-        sum += (v - truth.velocity_mps).norm_squared();
+        if let Some(v) = frame.velocity_mps {
+            sum += (v - truth.velocity_mps).norm_squared();
+            fits += 1;
+        }
     }
-    (sum / n as f64).sqrt()
+    assert!(
+        fits as f64 >= 0.97 * n as f64,
+        "{fits} velocities from {n} frames"
+    );
+    (sum / fits as f64).sqrt()
 }
 
 #[test]
@@ -395,7 +403,7 @@ fn world_position_rotates_and_translates() {
         range_m: 2.0,
         azimuth_rad: core::f64::consts::FRAC_PI_2,
         radial_mps: 0.0,
-        snr_db: 20.0,
+        snr: 100.0,
         ghost: false,
     };
     let w = p.world_position(Point2::new(1.0, 1.0), core::f64::consts::FRAC_PI_2);
