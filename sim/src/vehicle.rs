@@ -68,11 +68,11 @@ pub struct VehicleParams {
     /// Longitudinal tyre force per unit slip speed (r·ω − v), N per m/s, below the traction
     /// limit. Assumption: 150 N/(m/s): 5 cm/s of slip (≈5 % at 1 m/s, below the ≈10–20 %
     /// where rubber peaks) reaches the traction limit. With the force explicit in the body's
-    /// velocity, 2 ms steps (500 Hz, the slowest allowed) keep stiffness·dt/(m/2) = 0.24;
-    /// at 4 ms the speed loops and the tyres fall into a yaw limit cycle.
+    /// velocity, 4 ms steps (250 Hz, the slowest allowed) keep stiffness·dt/(m/2) = 0.48,
+    /// inside explicit Euler's bound of 2.
     pub slip_stiffness_n_per_mps: f64,
     /// Lateral tyre force per unit side-slip speed, N per m/s, below the traction limit.
-    /// Assumption: 125 N/(m/s) (stiffness·dt/(m/2) = 0.2 with 2 ms steps).
+    /// Assumption: 125 N/(m/s) (stiffness·dt/(m/2) = 0.4 with 4 ms steps).
     pub lateral_stiffness_n_per_mps: f64,
     /// Rolling resistance coefficient C_rr (force / weight). Assumption: 0.01, rubber on a
     /// hard floor.

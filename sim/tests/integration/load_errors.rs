@@ -275,7 +275,7 @@ fn room_larger_than_an_indoor_world_is_an_error() {
 fn physics_rate_must_be_an_allowed_divisor_of_1_khz() {
     let msg = scenario_error("physics", "physics_hz: 300.0");
     assert!(
-        msg.contains("physics_hz") && msg.contains("500.0, 1000.0"),
+        msg.contains("physics_hz") && msg.contains("250.0, 500.0, 1000.0"),
         "{msg}"
     );
 }

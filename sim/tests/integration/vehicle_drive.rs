@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use feel_sim::{Scenario, VehicleSim, load_scenario};
+use feel_sim::{ControllerParams, Scenario, VehicleParams, VehicleSim, load_scenario};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -199,14 +199,50 @@ fn steering_by_an_offset_pose_moves_the_vehicle_off_the_line() {
     );
 }
 
+/// RMS of the true yaw rate about its own 40 ms moving average over the drive of `s` after
+/// calibration, rad/s: a 25 Hz limit cycle (period 40 ms) shows up in full, the decaying
+/// ringing at the curve entries in part, the tracker's own turns (≈ 0.7 Hz) hardly at all.
+fn yaw_wobble_radps(s: &Scenario, controller: ControllerParams) -> (f64, bool) {
+    let mut sim = VehicleSim::with_params(s, VehicleParams::default(), controller).unwrap();
+    let window = (0.04 * s.physics_hz).round() as usize;
+    let mut rates = Vec::new();
+    while !sim.finished() && sim.time_us() < 60_000_000 {
+        sim.step(None);
+        if sim.time_us() as f64 * 1e-6 > s.calibration_s {
+            rates.push(sim.truth().yaw_rate_radps);
+        }
+    }
+    let deviations: Vec<f64> = rates
+        .windows(window)
+        .map(|w| w[window / 2] - w.iter().sum::<f64>() / window as f64)
+        .collect();
+    let rms = (deviations.iter().map(|d| d * d).sum::<f64>() / deviations.len() as f64).sqrt();
+    (rms, sim.finished())
+}
+
 #[test]
-fn slowest_physics_rate_still_drives_the_race_track() {
-    // physics_hz: 500 (2 ms steps) is the slowest the loader allows: the explicit tyre forces
-    // must stay stable there.
+fn no_yaw_limit_cycle_at_any_physics_rate() {
+    // The wheel loops' gains scale with the step (ControllerParams): at every allowed rate
+    // the race track's curves are driven without the 25 Hz yaw wobble.
     let mut s = scenario("e1-race-high");
-    s.physics_hz = 500.0;
-    let d = drive(&s);
-    assert!(d.finished, "did not finish at 500 Hz");
-    assert_eq!(d.collisions, 0);
-    assert!(d.xte_rms_m < 0.05, "xte rms {} at 500 Hz", d.xte_rms_m);
+    for hz in [250.0, 500.0, 1000.0] {
+        s.physics_hz = hz;
+        let (wobble, finished) = yaw_wobble_radps(&s, ControllerParams::default());
+        assert!(finished, "did not finish at {hz} Hz");
+        // Measured: 0.022 rad/s at 1 kHz, 0.011 at 500 Hz, 0.006 at 250 Hz.
+        assert!(wobble < 0.05, "yaw wobble {wobble} rad/s at {hz} Hz");
+        let d = drive(&s);
+        assert_eq!(d.collisions, 0, "at {hz} Hz");
+        assert!(d.xte_rms_m < 0.05, "xte rms {} at {hz} Hz", d.xte_rms_m);
+    }
+    // The test can fail: the former gains (kp = 1 V per rad/s, ki = 5 V per rad) wobble at
+    // 1 kHz (about 0.25 rad/s).
+    s.physics_hz = 1000.0;
+    let former = ControllerParams {
+        kp_v_per_radps: 1.0,
+        ki_v_per_rad: 5.0,
+        ..ControllerParams::default()
+    };
+    let (wobble, _) = yaw_wobble_radps(&s, former);
+    assert!(wobble > 0.1, "former gains: yaw wobble only {wobble} rad/s");
 }
