@@ -337,27 +337,26 @@ fn powi_cold(x: f64, n: i32) -> f64 {
     x.powi(n)
 }
 
-/// How the match may pair a point that falls on a ray, decided once per cast from the ray
-/// and its two neighbours.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Pairing {
-    /// The three rays meet different surfaces (a corner or an edge: the point could lie on
-    /// either side, and pairing it with the side the estimate favours would only reinforce
-    /// the estimate's error), or nothing.
-    Refused,
-    /// The three rays meet one flat surface: its line.
-    Flat,
-    /// The three rays meet one disc: the nearest of their three tangent lines.
-    Curved,
-}
-
-/// A map surface as the match sees it along one ray: a point on it, m, and its unit normal.
+/// A map surface as the match sees it along one ray: a point on it, m, its unit normal, and
+/// how far the same surface goes on either side.
 #[derive(Clone, Copy, Debug)]
 struct SurfaceLine {
     point: Vector2<f64>,
     normal: Vector2<f64>,
-    pairing: Pairing,
+    /// Whether this ray and both neighbours meet this one surface (the fan's own edge does
+    /// not count): no pairing without.
+    interior: bool,
+    /// Rays on each side (the fewer of the two) to a corner, where the surface meets another
+    /// at nearly the same depth (an occlusion edge, where the depth jumps by a gate or more,
+    /// does not count: the gate refuses points paired across it).
+    corner_clearance: u16,
+    /// Whether the surface curves here (a disc: the neighbours' normals differ).
+    curved: bool,
 }
+
+/// How many σ of a point's azimuth noise the surface under its ray must extend on both sides
+/// before the match pairs it (see [`SurfaceCache::pair`]).
+const PAIRING_SIGMAS: f64 = 2.0;
 
 /// The fan cast from `origin` at `heading_rad` for the match's association, one
 /// [`SurfaceLine`] per ray. It is reused while the estimate stays within
@@ -371,6 +370,9 @@ struct SurfaceCache {
     heading_cos_sin: (f64, f64),
     /// Whether the lines were ever cast.
     valid: bool,
+    /// Largest depth step between two surfaces that still makes a corner, m (the match's
+    /// first gate).
+    corner_depth_m: f64,
     dirs: Vec<Vector2<f64>>,
     hits: Vec<FanHit>,
     lines: Vec<SurfaceLine>,
@@ -382,8 +384,9 @@ impl SurfaceCache {
     /// Largest turn before the fan is recast, rad (2°: the fan's edges still cover the view).
     const REUSE_RAD: f64 = 0.035;
 
-    fn new(rays: usize) -> Self {
+    fn new(rays: usize, corner_depth_m: f64) -> Self {
         Self {
+            corner_depth_m,
             origin: Vector2::zeros(),
             heading_rad: 0.0,
             heading_cos_sin: (1.0, 0.0),
@@ -394,7 +397,9 @@ impl SurfaceCache {
                 SurfaceLine {
                     point: Vector2::zeros(),
                     normal: Vector2::zeros(),
-                    pairing: Pairing::Refused,
+                    interior: false,
+                    corner_clearance: 0,
+                    curved: false,
                 };
                 rays
             ],
@@ -441,29 +446,56 @@ impl SurfaceCache {
                 &self.hits[j.saturating_sub(1)],
                 &self.hits[(j + 1).min(last)],
             ];
-            let pairing =
-                if hit.surface == u32::MAX || neighbours.iter().any(|n| n.surface != hit.surface) {
-                    Pairing::Refused
-                } else if neighbours.iter().all(|n| n.normal == hit.normal) {
-                    Pairing::Flat
-                } else {
-                    Pairing::Curved
-                };
             *line = SurfaceLine {
                 point: x + d * hit.distance_m.min(max_range_m),
                 normal: hit.normal,
-                pairing,
+                interior: hit.surface != u32::MAX
+                    && neighbours.iter().all(|n| n.surface == hit.surface),
+                corner_clearance: 0,
+                curved: neighbours.iter().any(|n| n.normal != hit.normal),
             };
+        }
+        // Rays to the nearest corner, counted from the left, then capped from the right.
+        let (hits, corner_depth_m) = (&self.hits, self.corner_depth_m);
+        let step = |run: u16, j: usize, k: usize| {
+            let (a, b) = (&hits[j], &hits[k]);
+            if a.surface == b.surface {
+                run.saturating_add(1)
+            } else if (a.distance_m - b.distance_m).abs() < corner_depth_m {
+                0 // a corner (or a surface that meets nothing beside it)
+            } else {
+                u16::MAX // an occlusion edge
+            }
+        };
+        let mut run = u16::MAX; // the fan's edge is no corner
+        for j in 1..=last {
+            run = step(run, j, j - 1);
+            self.lines[j].corner_clearance = run;
+        }
+        self.lines[0].corner_clearance = u16::MAX;
+        let mut run = u16::MAX;
+        for j in (0..last).rev() {
+            run = step(run, j, j + 1);
+            self.lines[j].corner_clearance = self.lines[j].corner_clearance.min(run);
         }
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
         self.heading_cos_sin = (rot.matrix()[(0, 0)], rot.matrix()[(1, 0)]);
     }
 
-    /// The line point `world` is paired with, as (normal, signed distance m): that of the
-    /// ray through it (seen from `origin`), or for a disc the nearest of that ray's and its
-    /// neighbours' tangent lines. `None`: outside the fan, or a ray whose pairing is
-    /// [`Pairing::Refused`].
-    fn pair(&self, fan: &Fan, world: Vector2<f64>) -> Option<(Vector2<f64>, f64)> {
+    /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
+    /// (normal, signed distance m): that of the ray through it (seen from `origin`), or on
+    /// a disc the nearest of that ray's and its neighbours' tangent lines. `None`: outside
+    /// the fan, nothing there, a ray beside an edge, or one within [`PAIRING_SIGMAS`] σ of a
+    /// corner. There the point could lie on either surface, and pairing it with the one the
+    /// estimate favours only reinforces the estimate's error: with one ray of margin, end-wall
+    /// points a few σ of azimuth noise from a corner were paired with the side wall as the
+    /// side walls left the fan, and gave fixes 0.3 m off across the room with σ 0.06 m.
+    fn pair(
+        &self,
+        fan: &Fan,
+        world: Vector2<f64>,
+        azimuth_sigma_rad: f64,
+    ) -> Option<(Vector2<f64>, f64)> {
         // In the cast's sensor frame, where the bearing needs no wrapping.
         let rel = world - self.origin;
         let (c, s) = self.heading_cos_sin;
@@ -475,14 +507,20 @@ impl SurfaceCache {
         }
         let j = index as usize;
         let line = &self.lines[j];
+        if !line.interior
+            || f64::from(line.corner_clearance)
+                < PAIRING_SIGMAS * azimuth_sigma_rad * fan.rays_per_rad
+        {
+            return None;
+        }
         let distance = |l: &SurfaceLine| (l.normal, l.normal.dot(&(world - l.point)));
-        match line.pairing {
-            Pairing::Refused => None,
-            Pairing::Flat => Some(distance(line)),
-            Pairing::Curved => self.lines[j.saturating_sub(1)..=(j + 1).min(fan.rays - 1)]
+        if line.curved {
+            self.lines[j.saturating_sub(1)..=(j + 1).min(fan.rays - 1)]
                 .iter()
                 .map(distance)
-                .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())),
+                .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        } else {
+            Some(distance(line))
         }
     }
 }
@@ -570,7 +608,7 @@ impl Awr1843 {
             ln_pfa: p.false_alarm_probability.ln(),
             world_dirs: vec![Vector2::zeros(); p.rays],
             hits: vec![FanHit::NONE; p.rays],
-            surfaces: SurfaceCache::new(p.rays),
+            surfaces: SurfaceCache::new(p.rays, p.icp_gate_m),
             point_dirs: Vec::new(),
             inliers: Vec::new(),
             pairs: Vec::new(),
@@ -1019,7 +1057,10 @@ impl Awr1843 {
             {
                 let radial = rot * d;
                 let offset = radial * p.range_m;
-                let Some((n, e)) = self.surfaces.pair(&self.fan, x + offset) else {
+                let Some((n, e)) =
+                    self.surfaces
+                        .pair(&self.fan, x + offset, noise.azimuth_var_rad2.sqrt())
+                else {
                     continue;
                 };
                 if e.abs() > gate {

@@ -294,8 +294,10 @@ fn end_wall_alone_constrains_only_the_axis() {
     // 9.7 m the side walls leave the ±60° fan, only the end wall is seen. Its points near the
     // corners must not be taken for side-wall points (that pulls the fix across), and the
     // covariance must say that y is no longer measured: from then on y keeps the error of the
-    // last fix that measured it, within that fix's 3σ, and x stays measured.
-    for seed in 1..=5 {
+    // last fix that measured it, within that fix's 3σ, and x stays measured. Twenty seeds:
+    // before corners were kept clear by 2σ of azimuth noise (SurfaceCache::pair), 4 of 60
+    // seeds handed over 3–6σ off.
+    for seed in 1..=20 {
         let radar = radar_in(Awr1843Params::default(), room(12.0, 8.0), (1.5, 4.0), seed);
         let run = drive(radar, (1.5, 4.0), 0.0, ImuHeading::exact(0.0), 1100);
         let fixes: Vec<_> = run
@@ -459,26 +461,35 @@ fn covariance_covers_the_heading_error() {
 #[test]
 fn a_lost_match_finds_the_map_again() {
     // The radar starts believing it is up to 2 m from where it is, beyond the 0.5 m gate: the
-    // gate widens frame by frame until the walls and furniture pull the fix back. (ICP is
-    // local: from farther away, or with furniture between, it may settle elsewhere.)
-    let error_after_1s = |recovery_gate_m: f64, start: (f64, f64)| {
+    // gate widens frame by frame until the walls and furniture pull the fix back. ICP is
+    // local: from farther away, or with furniture between, it may settle elsewhere, and
+    // whether it does depends on the noise, so this counts recoveries over seeds.
+    let recoveries = |recovery_gate_m: f64, starts: &[(f64, f64)]| {
         let p = Awr1843Params {
             recovery_gate_m,
             ..Awr1843Params::default()
         };
-        let run = drive(
-            radar_in(p, cluttered(), start, 3),
-            (1.5, 4.0),
-            0.0,
-            ImuHeading::exact(0.0),
-            130,
-        );
-        let (truth, frame) = run.last().unwrap();
-        frame.fix.map_or(f64::INFINITY, |f| {
-            (f.position_m - truth.position_m.coords).norm()
-        })
+        let mut recovered = 0;
+        for &start in starts {
+            for seed in 1..=20 {
+                let run = drive(
+                    radar_in(p, cluttered(), start, seed),
+                    (1.5, 4.0),
+                    0.0,
+                    ImuHeading::exact(0.0),
+                    130,
+                );
+                let (truth, frame) = run.last().unwrap();
+                let error = frame.fix.map_or(f64::INFINITY, |f| {
+                    (f.position_m - truth.position_m.coords).norm()
+                });
+                recovered += usize::from(error < 0.1);
+            }
+        }
+        recovered
     };
-    // Starts 0.7–2.1 m from the truth (1.5, 4.0), in every direction but backwards.
+    // Starts 0.7–2.1 m from the truth (1.5, 4.0), in every direction but backwards; within
+    // 10 cm after 1 s in 85 % of these 160 drives (20 seeds each) when this was written.
     let starts = [
         (3.0, 5.0),
         (3.5, 4.0),
@@ -489,19 +500,18 @@ fn a_lost_match_finds_the_map_again() {
         (3.5, 4.5),
         (3.2, 3.5),
     ];
-    for start in starts {
-        let recovered = error_after_1s(2.0, start);
-        assert!(recovered < 0.1, "from {start:?}: {recovered} m");
-    }
-    // The doubling gate is what does it: with the gate held at 0.5 m the match stays lost
-    // from the two farthest starts.
-    for start in [(3.5, 4.0), (3.5, 4.5)] {
-        let stuck = error_after_1s(0.5, start);
-        assert!(
-            stuck > 0.5,
-            "from {start:?} the 0.5 m gate alone recovered: {stuck} m"
-        );
-    }
+    let widening = recoveries(2.0, &starts);
+    assert!(widening >= 120, "{widening} of 160 drives recovered");
+    // The doubling gate is what does it: held at 0.5 m, the match stays lost from the two
+    // farthest starts.
+    let farthest = [(3.5, 4.0), (3.5, 4.5)];
+    let held = recoveries(0.5, &farthest);
+    let widened = recoveries(2.0, &farthest);
+    eprintln!("recovered {widening} of 160; farthest starts: {held} of 40 held, {widened} widening");
+    assert!(
+        held <= 12 && widened >= 24,
+        "from the farthest starts {held} of 40 recovered with the 0.5 m gate, {widened} with 2 m"
+    );
 }
 
 #[test]
