@@ -105,8 +105,8 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
 }
 
 /// atan2 within 2.1e-4 rad (polynomial of atan on [0, 1]); only used to find rays, 0.023 rad
-/// apart: which rays of the fan a primitive covers (with a margin of one ray), and which ray a
-/// point lies on for the map match's pairing.
+/// apart: which rays of the fan a primitive covers (with a margin of [`RAY_MARGIN`]), and
+/// which ray a point lies on for the map match's pairing.
 #[inline]
 pub(crate) fn fast_atan2(y: f64, x: f64) -> f64 {
     use core::f64::consts::{FRAC_PI_2, PI};
@@ -126,6 +126,10 @@ pub(crate) fn fast_atan2(y: f64, x: f64) -> f64 {
     }
     if y < 0.0 { -r } else { r }
 }
+
+/// Margin of [`Fan::rays_in`], in rays: [`fast_atan2`]'s 2.1e-4 rad is 0.01 of the default
+/// 1.33° spacing, and 0.1 covers it up to 900 rays.
+const RAY_MARGIN: f64 = 0.1;
 
 /// Margin of the fan's outer-ray culling, m (far above the rounding of the signed distances).
 const OUTSIDE_MARGIN_M: f64 = 1e-9;
@@ -165,11 +169,31 @@ impl Fan {
         -self.half_fov_rad + self.step_rad * j as f64
     }
 
-    /// Rays whose azimuth may fall in `[lo, hi]` (sensor frame), with one ray of margin.
+    /// Rays whose azimuth may fall in the arc `[lo, hi]` (sensor frame, `lo` in (−π, π],
+    /// `hi` ≥ `lo`, so the arc may reach past π), with [`RAY_MARGIN`] of margin. An arc of π or
+    /// more gets every ray. A shorter one meets the fan (less than π wide) in one piece at
+    /// most: either where it is or one turn back.
     #[inline]
     fn rays_in(&self, lo: f64, hi: f64) -> core::ops::Range<usize> {
-        let first = ceil(self.index(lo) - 1.0).max(0.0);
-        let last = floor(self.index(hi) + 1.0);
+        use core::f64::consts::{PI, TAU};
+        if hi - lo >= PI {
+            return 0..self.rays;
+        }
+        let here = self.rays_in_unwrapped(lo, hi);
+        if here.is_empty() && hi > PI {
+            self.rays_in_unwrapped(lo - TAU, hi - TAU)
+        } else if here.is_empty() && lo < -PI {
+            self.rays_in_unwrapped(lo + TAU, hi + TAU)
+        } else {
+            here
+        }
+    }
+
+    /// [`Fan::rays_in`] for an arc given in the fan's own angles, no wrap.
+    #[inline]
+    fn rays_in_unwrapped(&self, lo: f64, hi: f64) -> core::ops::Range<usize> {
+        let first = ceil(self.index(lo) - RAY_MARGIN).max(0.0);
+        let last = floor(self.index(hi) + RAY_MARGIN);
         if last < 0.0 || first >= self.rays as f64 {
             return 0..0;
         }
@@ -378,16 +402,36 @@ mod tests {
 
     #[test]
     fn fan_matches_scene_ray_cast() {
-        // Second method: the generic per-ray cast of `Scene` must agree with the fan.
+        // Second method: the generic per-ray cast of `Scene` must agree with the fan: at a few
+        // fixed poses, and at random poses where one ray passes a vertex of the block within
+        // micrometres (culling by angle has no slack there). Random poses also put walls
+        // behind the sensor that sweep into the fan past ±π, which the culling once missed.
+        use rand::RngExt;
         let s = scene();
         let map = RadarMap::new(&s);
         let fan = Fan::new(60f64.to_radians(), 121);
-        for (o, heading) in [
+        let vertices: Vec<Point2<f64>> = s.polygons[0].points.clone();
+        let mut rng = crate::rng::stream(7, "fan poses");
+        let mut poses = vec![
             ((1.0, 1.0), 0.3),
             ((6.5, 3.0), 2.5),
             ((3.0, 5.0), -1.2),
             ((7.5, 0.5), 3.1),
-        ] {
+        ];
+        while poses.len() < 400 {
+            let o = Point2::new(rng.random_range(0.2..7.8), rng.random_range(0.2..5.8));
+            let inside_block = (3.9..5.1).contains(&o.x) && (1.9..2.7).contains(&o.y);
+            if inside_block || (o - Point2::new(5.5, 4.0)).norm() < 0.4 {
+                continue;
+            }
+            let to = vertices[rng.random_range(0..vertices.len())] - o;
+            // Some ray, not only the middle one, passes within micrometres of the vertex, on
+            // either side (exactly through it, touching the corner is a matter of rounding).
+            let ray = rng.random_range(0..fan.rays);
+            let miss = rng.random_range(1e-7..2e-6) * if rng.random() { 1.0 } else { -1.0 };
+            poses.push(((o.x, o.y), to.y.atan2(to.x) - fan.azimuth(ray) + miss));
+        }
+        for (o, heading) in poses {
             let o = Point2::new(o.0, o.1);
             let dirs: Vec<_> = (0..fan.rays)
                 .map(|j| {
@@ -403,8 +447,7 @@ mod tests {
                     Some(r) => {
                         assert!(
                             (r.distance_m - h.distance_m).abs() < 1e-9,
-                            "ray {j}: {} vs {}",
-                            r.distance_m,
+                            "ray {j} from {o} at {heading}: {r:?} vs {}",
                             h.distance_m
                         );
                         assert_eq!(r.material, h.material);

@@ -507,7 +507,9 @@ fn a_lost_match_finds_the_map_again() {
     let farthest = [(3.5, 4.0), (3.5, 4.5)];
     let held = recoveries(0.5, &farthest);
     let widened = recoveries(2.0, &farthest);
-    eprintln!("recovered {widening} of 160; farthest starts: {held} of 40 held, {widened} widening");
+    eprintln!(
+        "recovered {widening} of 160; farthest starts: {held} of 40 held, {widened} widening"
+    );
     assert!(
         held <= 12 && widened >= 24,
         "from the farthest starts {held} of 40 recovered with the 0.5 m gate, {widened} with 2 m"
