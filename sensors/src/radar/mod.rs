@@ -462,9 +462,9 @@ impl SurfaceCache {
             if a.surface == b.surface {
                 run.saturating_add(1)
             } else if (a.distance_m - b.distance_m).abs() < corner_depth_m {
-                0 // a corner (or a surface that meets nothing beside it)
+                0 // a corner
             } else {
-                u16::MAX // an occlusion edge
+                u16::MAX // an occlusion edge, or a ray that meets nothing (infinite distance)
             }
         };
         let mut run = u16::MAX; // the fan's edge is no corner
