@@ -3,7 +3,7 @@
 //! per-ray search structure). The same cast serves the simulated returns and the map match's
 //! association (each point is paired with the surface its own ray meets).
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Point2, Rotation2, Vector2};
 
 use crate::geometry::{
     Material, Scene, cross, facing_normal, ray_circle, ray_segment, ray_segment_from, signed_area,
@@ -72,6 +72,46 @@ impl FanHit {
         material: Material::Concrete,
         surface: u32::MAX,
     };
+}
+
+/// One cast of the fan from a pose: every ray's world-frame direction and its hit (scratch
+/// reused from cast to cast).
+#[derive(Clone, Debug)]
+pub(crate) struct FanCast {
+    /// World-frame unit direction of every ray.
+    pub dirs: Vec<Vector2<f64>>,
+    /// What every ray meets.
+    pub hits: Vec<FanHit>,
+    /// Sensor to world rotation of the last cast.
+    pub rot: Rotation2<f64>,
+}
+
+impl FanCast {
+    /// Room for `rays` rays.
+    pub(crate) fn new(rays: usize) -> Self {
+        Self {
+            dirs: vec![Vector2::zeros(); rays],
+            hits: vec![FanHit::NONE; rays],
+            rot: Rotation2::identity(),
+        }
+    }
+
+    /// Casts the fan of `ray_dirs` (sensor frame) from `origin` at `heading_rad` into `map`.
+    pub(crate) fn cast(
+        &mut self,
+        map: &RadarMap,
+        fan: &Fan,
+        ray_dirs: &[Vector2<f64>],
+        origin: Point2<f64>,
+        heading_rad: f64,
+        max_m: f64,
+    ) {
+        self.rot = Rotation2::new(heading_rad);
+        for (w, d) in self.dirs.iter_mut().zip(ray_dirs) {
+            *w = self.rot * d;
+        }
+        map.cast_fan(origin, heading_rad, fan, &self.dirs, max_m, &mut self.hits);
+    }
 }
 
 /// The flattened map.

@@ -22,7 +22,7 @@ use crate::error::{SensorError, non_negative, positive, probability, require};
 use crate::geometry::{Material, Scene};
 use crate::rng::{SensorRng, stream};
 use crate::truth::GroundTruth;
-use map::{Fan, FanHit, RadarMap, floor};
+use map::{Fan, FanCast, FanHit, RadarMap, floor};
 
 const SENSOR: &str = "awr1843";
 
@@ -373,8 +373,7 @@ struct SurfaceCache {
     /// Largest depth step between two surfaces that still makes a corner, m (the match's
     /// first gate).
     corner_depth_m: f64,
-    dirs: Vec<Vector2<f64>>,
-    hits: Vec<FanHit>,
+    cast: FanCast,
     lines: Vec<SurfaceLine>,
 }
 
@@ -391,8 +390,7 @@ impl SurfaceCache {
             heading_rad: 0.0,
             heading_cos_sin: (1.0, 0.0),
             valid: false,
-            dirs: vec![Vector2::zeros(); rays],
-            hits: vec![FanHit::NONE; rays],
+            cast: FanCast::new(rays),
             lines: vec![
                 SurfaceLine {
                     point: Vector2::zeros(),
@@ -423,29 +421,23 @@ impl SurfaceCache {
         x: Vector2<f64>,
         heading_rad: f64,
     ) {
-        let rot = Rotation2::new(heading_rad);
-        for (w, d) in self.dirs.iter_mut().zip(ray_dirs) {
-            *w = rot * d;
-        }
-        map.cast_fan(
+        self.cast.cast(
+            map,
+            fan,
+            ray_dirs,
             Point2::from(x),
             heading_rad,
-            fan,
-            &self.dirs,
             max_range_m,
-            &mut self.hits,
         );
-        let last = self.hits.len() - 1;
+        let hits = &self.cast.hits;
+        let last = hits.len() - 1;
         for (j, (line, (hit, d))) in self
             .lines
             .iter_mut()
-            .zip(self.hits.iter().zip(&self.dirs))
+            .zip(hits.iter().zip(&self.cast.dirs))
             .enumerate()
         {
-            let neighbours = [
-                &self.hits[j.saturating_sub(1)],
-                &self.hits[(j + 1).min(last)],
-            ];
+            let neighbours = [&hits[j.saturating_sub(1)], &hits[(j + 1).min(last)]];
             *line = SurfaceLine {
                 point: x + d * hit.distance_m.min(max_range_m),
                 normal: hit.normal,
@@ -456,7 +448,7 @@ impl SurfaceCache {
             };
         }
         // Rays to the nearest corner, counted from the left, then capped from the right.
-        let (hits, corner_depth_m) = (&self.hits, self.corner_depth_m);
+        let corner_depth_m = self.corner_depth_m;
         let step = |run: u16, j: usize, k: usize| {
             let (a, b) = (&hits[j], &hits[k]);
             if a.surface == b.surface {
@@ -479,7 +471,8 @@ impl SurfaceCache {
             self.lines[j].corner_clearance = self.lines[j].corner_clearance.min(run);
         }
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
-        self.heading_cos_sin = (rot.matrix()[(0, 0)], rot.matrix()[(1, 0)]);
+        let m = self.cast.rot.matrix();
+        self.heading_cos_sin = (m[(0, 0)], m[(1, 0)]);
     }
 
     /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
@@ -546,8 +539,8 @@ pub struct Awr1843 {
     snr_1m: f64,
     ln_pfa: f64,
     // Per-frame scratch.
-    world_dirs: Vec<Vector2<f64>>,
-    hits: Vec<FanHit>,
+    /// The fan cast from the true pose (the returns).
+    returns: FanCast,
     /// The surfaces the match pairs points with.
     surfaces: SurfaceCache,
     /// Unit direction of every point in the sensor frame, and which are Doppler inliers.
@@ -606,8 +599,7 @@ impl Awr1843 {
             gamma: reflectivity.map(f64::sqrt),
             snr_1m: 10f64.powf(p.snr_1m_db / 10.0),
             ln_pfa: p.false_alarm_probability.ln(),
-            world_dirs: vec![Vector2::zeros(); p.rays],
-            hits: vec![FanHit::NONE; p.rays],
+            returns: FanCast::new(p.rays),
             surfaces: SurfaceCache::new(p.rays, p.icp_gate_m),
             point_dirs: Vec::new(),
             inliers: Vec::new(),
@@ -700,30 +692,25 @@ impl Awr1843 {
     /// Nearest: the range of the nearest inlier point a second one confirms (see `nearest`).
     pub fn frame(&mut self, truth: &GroundTruth, imu: ImuHeading) -> RadarFrame {
         let origin = truth.position_m;
-        let heading = truth.heading_rad;
-        let rot = Rotation2::new(heading);
-        let v_sensor = rot.inverse() * truth.velocity_mps;
-        for (w, d) in self.world_dirs.iter_mut().zip(&self.ray_dirs) {
-            *w = rot * d;
-        }
-        self.map.cast_fan(
-            origin,
-            heading,
+        self.returns.cast(
+            &self.map,
             &self.fan,
-            &self.world_dirs,
+            &self.ray_dirs,
+            origin,
+            truth.heading_rad,
             self.p.max_range_m,
-            &mut self.hits,
         );
+        let v_sensor = self.returns.rot.inverse() * truth.velocity_mps;
         // Room for a return per ray and a few ghosts and false alarms: no reallocation.
         let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays + 16);
         self.noise.clear();
         let mut last: Option<(usize, f64)> = None; // (ray, linear SNR) of the last direct point
         for j in 0..self.p.rays {
-            let hit = self.hits[j];
+            let hit = self.returns.hits[j];
             if hit.distance_m.is_infinite() {
                 continue;
             }
-            let d = self.world_dirs[j];
+            let d = self.returns.dirs[j];
             let cos_inc = hit.normal.dot(&d).abs();
             let snr = self.snr(hit.material, hit.distance_m, cos_inc);
             if !self.detect(snr) {
@@ -832,10 +819,9 @@ impl Awr1843 {
                 self.rng.sample(Exp1),
             );
             let dr = self.p.range_resolution_m;
-            let azimuth_rad = (2.0 * a - 1.0) * self.fan.half_fov_rad;
             points.push(RadarPoint {
                 range_m: Self::on_bins(dr + r * (self.p.max_range_m - dr), dr),
-                azimuth_rad,
+                azimuth_rad: (2.0 * a - 1.0) * self.fan.half_fov_rad,
                 radial_mps: Self::on_bins(
                     (2.0 * v - 1.0) * self.p.max_velocity_mps,
                     self.p.velocity_resolution_mps,
@@ -855,8 +841,8 @@ impl Awr1843 {
     }
 
     /// Ego-velocity by RANSAC + least squares: `(v, covariance)` in the sensor frame and the
-    /// inlier mask in `inliers`; `None` (and every point an inlier) with fewer than
-    /// `min_doppler_inliers` consistent points.
+    /// inlier mask in `inliers` (one entry per point); `None`, and the mask undefined, with
+    /// fewer than `min_doppler_inliers` consistent points.
     fn ego_velocity(
         &mut self,
         points: &[RadarPoint],
@@ -911,13 +897,9 @@ impl Awr1843 {
             m += 1;
         }
         if m < self.p.min_doppler_inliers {
-            inliers.fill(true);
             return None;
         }
-        let Some(inv) = ata.try_inverse() else {
-            inliers.fill(true);
-            return None;
-        };
+        let inv = ata.try_inverse()?;
         let v = inv * atb;
         let rss: f64 = dirs
             .iter()
@@ -940,16 +922,18 @@ impl Awr1843 {
         );
         dirs.clear();
         dirs.extend(points.iter().map(|p| unit_at(p.azimuth_rad)));
-        let (velocity, velocity_cov) = match self.ego_velocity(&points, &dirs, &mut inliers) {
-            Some((v, c)) => {
+        let (velocity, velocity_cov) =
+            if let Some((v, c)) = self.ego_velocity(&points, &dirs, &mut inliers) {
                 let r = rot.matrix();
                 (Some(rot * v), r * c * r.transpose())
-            }
-            None => (
-                None,
-                Matrix2::identity() * self.p.unknown_velocity_var_m2ps2,
-            ),
-        };
+            } else {
+                // Without a velocity no point can be told static: every one is used.
+                inliers.fill(true);
+                (
+                    None,
+                    Matrix2::identity() * self.p.unknown_velocity_var_m2ps2,
+                )
+            };
         let nearest_m = Self::nearest(&points, &dirs, &inliers);
 
         let (t0, p0, v0) = self.prior;
