@@ -44,11 +44,13 @@ impl Default for ControllerParams {
             arrive_m: 0.005,
             // Loop bandwidth ≈ kp·(stall torque / V)/(m/2·r²) ≈ 6 rad/s with the default
             // vehicle, above the path tracker's v/ℓ ≈ 4.4 rad/s; the integral corner at
-            // ki/kp = 5 rad/s removes the load offset. With the explicit tyre forces, kp ≳
-            // 0.75 V per rad/s at 1 kHz (half that at 500 Hz) drives a 25 Hz yaw limit cycle
-            // in the curves (e1-race-high: gyro σ 0.25 rad/s about the turn rate at kp = 1),
-            // and the curve entries ring at that frequency below it, less the lower kp is
-            // (RMS about the 40 ms mean: 0.045 rad/s at kp = 0.5, 0.022 at 0.25).
+            // ki/kp = 5 rad/s removes the load offset. The loops sample once per physics
+            // step, and as sampled-data loops kp ≳ 0.75 V per rad/s at 1 kHz (half that at
+            // 500 Hz) drives a 25 Hz yaw limit cycle in the curves (e1-race-high: yaw rate RMS
+            // about its 40 ms mean 0.26 rad/s at kp = 1), where 8 kHz steps hold kp = 2 at
+            // 0.04. The tyre forces do not cause it: made implicit in the body's velocity,
+            // kp = 1 at 1 kHz still gave 0.37. Below the onset the curve entries ring at
+            // that frequency, less the lower kp is (0.045 rad/s at kp = 0.5, 0.022 at 0.25).
             kp_v_per_radps: 0.25,
             ki_v_per_rad: 1.25,
             projection_window_m: 0.5,
@@ -168,7 +170,8 @@ impl WheelSpeedLoop {
     /// Motor voltage, V, in [−`max_v`, `max_v`], that drives the wheel from `speed_radps` to
     /// `target_radps`; `no_load_radps` is the wheel's no-load speed at `max_v` (the
     /// feedforward of the linear motor curve). Steps longer than 1 ms scale the gains by
-    /// 1 ms/`dt_s`: the limit cycle's onset gain falls as 1/dt.
+    /// 1 ms/`dt_s`: the loop samples once a step, and its limit cycle's onset gain falls
+    /// as 1/dt.
     pub fn voltage(
         &mut self,
         params: &ControllerParams,
