@@ -372,6 +372,10 @@ fn bench(path: &Path, repeats: usize) -> ExitCode {
         report.realtime_factor
     );
     println!(
+        "every step     {:>8.0}x real time (physics_stepping: EveryStep, rapier steps the vehicle throughout)",
+        report.every_step_realtime_factor
+    );
+    println!(
         "bare physics   {:>8.0}x real time (rapier step over the same colliders)",
         report.bare_physics_realtime_factor
     );

@@ -8,10 +8,11 @@ use std::time::Instant;
 use rapier2d::prelude::{RigidBody, RigidBodyHandle, Vector};
 
 use crate::error::SimError;
+use crate::physics::{PhysicsWorld, Stepping};
 use crate::runner::{self, Profile, RunError};
 use crate::scenario::Scenario;
 use crate::summary::RunSummary;
-use crate::vehicle::{PhysicsWorld, VehicleParams, VehicleSim};
+use crate::vehicle::{VehicleParams, VehicleSim};
 
 /// The velocities of the vehicle's centre of mass (m/s, as rapier takes them) and its yaw rate
 /// (rad/s) at every physics step of the scenario's track.
@@ -64,25 +65,36 @@ pub struct BenchReport {
     /// Simulated seconds per wall second of the whole loop without profiling (median of the
     /// runs).
     pub realtime_factor: f64,
+    /// The same with rapier stepping the vehicle every step (`physics_stepping: EveryStep`).
+    pub every_step_realtime_factor: f64,
     /// Simulated seconds per wall second of the bare rapier loop over the same colliders.
     pub bare_physics_realtime_factor: f64,
 }
 
-/// Runs `scenario` `repeats` times without observers (median real-time factor), once more with
-/// the per-part profile, and the bare physics loop for as many steps as one run takes.
-pub fn bench(scenario: &Scenario, repeats: usize) -> Result<BenchReport, RunError> {
-    let mut factors = Vec::with_capacity(repeats);
-    let mut summary = None;
-    for _ in 0..repeats.max(1) {
-        let outcome = runner::run(scenario, &mut [])?;
-        factors.push(outcome.summary.realtime_factor);
-        summary = Some(outcome.summary);
+/// Median real-time factor of `repeats` (at least one) runs of `scenario` without observers,
+/// and the first run's summary.
+fn median_factor(scenario: &Scenario, repeats: usize) -> Result<(f64, RunSummary), RunError> {
+    let first = runner::run(scenario, &mut [])?.summary;
+    let mut factors = vec![first.realtime_factor];
+    for _ in 1..repeats {
+        factors.push(runner::run(scenario, &mut [])?.summary.realtime_factor);
     }
     factors.sort_by(f64::total_cmp);
-    let realtime_factor = factors[factors.len() / 2];
+    Ok((factors[factors.len() / 2], first))
+}
+
+/// Runs `scenario` `repeats` times without observers (median real-time factor), once more with
+/// the per-part profile, as many times with rapier stepping the vehicle every step, and the
+/// bare physics loop for as many steps as one run takes.
+pub fn bench(scenario: &Scenario, repeats: usize) -> Result<BenchReport, RunError> {
+    let (realtime_factor, summary) = median_factor(scenario, repeats)?;
     let mut profile = Profile::default();
-    let outcome = runner::run_profiled(scenario, &mut [], Some(&mut profile))?;
-    let summary = summary.unwrap_or(outcome.summary);
+    runner::run_profiled(scenario, &mut [], Some(&mut profile))?;
+    let every_step = Scenario {
+        physics_stepping: Stepping::EveryStep,
+        ..scenario.clone()
+    };
+    let (every_step_realtime_factor, _) = median_factor(&every_step, repeats)?;
 
     let lap = recorded_lap(scenario).map_err(|e| RunError::Vehicle(e.to_string()))?;
     let (mut physics, body) = bare_world(scenario).map_err(|e| RunError::Vehicle(e.to_string()))?;
@@ -94,6 +106,7 @@ pub fn bench(scenario: &Scenario, repeats: usize) -> Result<BenchReport, RunErro
     let bare_s = started.elapsed().as_secs_f64();
     Ok(BenchReport {
         realtime_factor,
+        every_step_realtime_factor,
         bare_physics_realtime_factor: if bare_s > 0.0 {
             summary.sim_time_s / bare_s
         } else {

@@ -25,10 +25,9 @@ pub struct ControllerParams {
     pub crawl_mps: f64,
     /// Distance from the end within which the vehicle counts as arrived, m.
     pub arrive_m: f64,
-    /// Proportional gain of the wheel speed loops at 1 kHz physics, V per rad/s; slower
-    /// physics scales both gains by 1 ms/dt (see [`WheelSpeedLoop::voltage`]).
+    /// Proportional gain of the wheel speed loops, V per rad/s.
     pub kp_v_per_radps: f64,
-    /// Integral gain of the wheel speed loops at 1 kHz physics, V per rad.
+    /// Integral gain of the wheel speed loops, V per rad.
     pub ki_v_per_rad: f64,
     /// Window around the last progress in which the track projection is searched, m.
     pub projection_window_m: f64,
@@ -42,17 +41,11 @@ impl Default for ControllerParams {
             accel_mps2: 0.5,
             crawl_mps: 0.02,
             arrive_m: 0.005,
-            // Loop bandwidth ≈ kp·(stall torque / V)/(m/2·r²) ≈ 6 rad/s with the default
-            // vehicle, above the path tracker's v/ℓ ≈ 4.4 rad/s; the integral corner at
-            // ki/kp = 5 rad/s removes the load offset. The loops sample once per physics
-            // step, and as sampled-data loops kp ≳ 0.75 V per rad/s at 1 kHz (half that at
-            // 500 Hz) drives a 25 Hz yaw limit cycle in the curves (e1-race-high: yaw rate RMS
-            // about its 40 ms mean 0.26 rad/s at kp = 1), where 8 kHz steps hold kp = 2 at
-            // 0.04. The tyre forces do not cause it: made implicit in the body's velocity,
-            // kp = 1 at 1 kHz still gave 0.37. Below the onset the curve entries ring at
-            // that frequency, less the lower kp is (0.045 rad/s at kp = 0.5, 0.022 at 0.25).
-            kp_v_per_radps: 0.25,
-            ki_v_per_rad: 1.25,
+            // Loop bandwidth ≈ kp·(stall torque / V)/(m/2·r²) ≈ 24 rad/s with the default
+            // vehicle, five times the path tracker's v/ℓ ≈ 4.4 rad/s; the integral corner at
+            // ki/kp = 5 rad/s removes the load offset.
+            kp_v_per_radps: 1.0,
+            ki_v_per_rad: 5.0,
             projection_window_m: 0.5,
         }
     }
@@ -152,9 +145,6 @@ impl PathTracker {
     }
 }
 
-/// Physics step the wheel-loop gains are given for, s (1 kHz).
-const REFERENCE_STEP_S: f64 = 1e-3;
-
 /// A PI speed loop for one wheel with a motor-curve feedforward and anti-windup.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WheelSpeedLoop {
@@ -169,9 +159,7 @@ impl WheelSpeedLoop {
 
     /// Motor voltage, V, in [−`max_v`, `max_v`], that drives the wheel from `speed_radps` to
     /// `target_radps`; `no_load_radps` is the wheel's no-load speed at `max_v` (the
-    /// feedforward of the linear motor curve). Steps longer than 1 ms scale the gains by
-    /// 1 ms/`dt_s`: the loop samples once a step, and its limit cycle's onset gain falls
-    /// as 1/dt.
+    /// feedforward of the linear motor curve); the loop samples every `dt_s`.
     pub fn voltage(
         &mut self,
         params: &ControllerParams,
@@ -181,13 +169,12 @@ impl WheelSpeedLoop {
         max_v: f64,
         dt_s: f64,
     ) -> f64 {
-        let gain_scale = (REFERENCE_STEP_S / dt_s).min(1.0);
         let error = target_radps - speed_radps;
         let feedforward = max_v * target_radps / no_load_radps;
-        let unclamped = feedforward + gain_scale * params.kp_v_per_radps * error + self.integral_v;
+        let unclamped = feedforward + params.kp_v_per_radps * error + self.integral_v;
         // Anti-windup: integrate only while the output is not saturated in the error's direction.
         if unclamped.abs() < max_v || unclamped.signum() != error.signum() {
-            self.integral_v += gain_scale * params.ki_v_per_rad * error * dt_s;
+            self.integral_v += params.ki_v_per_rad * error * dt_s;
         }
         unclamped.clamp(-max_v, max_v)
     }

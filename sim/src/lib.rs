@@ -5,6 +5,7 @@ pub mod batch;
 pub mod bench;
 pub mod metrics;
 pub mod output;
+pub mod physics;
 #[cfg(feature = "rerun")]
 pub mod record;
 #[cfg(feature = "rerun")]

@@ -10,6 +10,7 @@ use rapier2d::parry::query::intersection_test;
 use rapier2d::prelude::{Pose, SharedShape};
 
 use crate::error::{LoadError, finite, invalid, parse_ron, positive, read_text};
+use crate::physics::Stepping;
 use crate::spec::{
     AsaSpec, ControlSpec, EstimatorSpec, FaultSpec, RateSpec, ScenarioSpec, TrackSpec, Xy,
 };
@@ -62,6 +63,8 @@ pub struct Scenario {
     pub control: ControlSource,
     /// Physics (and ground-truth) rate, Hz: one of [`PHYSICS_RATES_HZ`].
     pub physics_hz: f64,
+    /// Who steps the vehicle's body: rapier only near colliders, or every step.
+    pub physics_stepping: Stepping,
     /// Standstill before the vehicle moves (gyro calibration), s.
     pub calibration_s: f64,
     /// Whether the track may touch obstacles (a collision test); otherwise a track through an
@@ -567,6 +570,7 @@ fn validate_scenario(path: &Path, spec: ScenarioSpec) -> Result<Scenario, LoadEr
             ControlSpec::Estimate => ControlSource::Estimate,
         },
         physics_hz: spec.physics_hz,
+        physics_stepping: spec.physics_stepping,
         calibration_s,
         collisions_expected: spec.collisions_expected,
     })
@@ -689,7 +693,7 @@ pub fn scenario_summary(s: &Scenario) -> String {
     let faults: Vec<String> = s.faults.iter().map(ToString::to_string).collect();
     format!(
         "scenario \"{}\" in world \"{}\" ({})\n  track {}: {:.2} m over {} lap(s), start ({:.2}, {:.2}) m heading {:.0}°, \
-         {} km/h ≈ {:.1} s of driving after {} s standstill\n  estimators: {}; {}\n  control: {:?}, physics {} Hz, seed {}, faults: {}",
+         {} km/h ≈ {:.1} s of driving after {} s standstill\n  estimators: {}; {}\n  control: {:?}, physics {} Hz ({:?}), seed {}, faults: {}",
         s.name,
         s.world.name,
         s.world.path.display(),
@@ -706,6 +710,7 @@ pub fn scenario_summary(s: &Scenario) -> String {
         rates,
         s.control,
         s.physics_hz,
+        s.physics_stepping,
         s.seed,
         if faults.is_empty() {
             "none".to_owned()

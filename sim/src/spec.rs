@@ -118,6 +118,9 @@ pub struct ScenarioSpec {
     /// Physics rate, Hz (default 1000).
     #[serde(default = "default_physics_hz")]
     pub physics_hz: f64,
+    /// Who steps the vehicle's body (default `ContactAware`).
+    #[serde(default)]
+    pub physics_stepping: crate::physics::Stepping,
     /// Standstill before driving, s (default 1).
     #[serde(default = "default_calibration_s")]
     pub calibration_s: f64,

@@ -1,26 +1,15 @@
-//! The AIV as rapier2d sees it: a dynamic rigid body with the vehicle's footprint, pushed by
-//! two DC-motor-driven wheels with a traction limit, lateral tyre forces and rolling
-//! resistance, over the static colliders of a world, steered by [`crate::controller`].
-//!
-//! rapier2d 0.36 works in f32 glam types; everything here converts at the boundary and keeps
-//! nalgebra f64 elsewhere.
-
-use std::sync::atomic::{AtomicU32, Ordering};
+//! The AIV: a rigid body with the vehicle's footprint (see [`crate::physics`]), pushed by two
+//! DC-motor-driven wheels with a traction limit, lateral tyre forces and rolling resistance,
+//! over the static colliders of a world, steered by [`crate::controller`].
 
 use feel_sensors::GroundTruth;
 use nalgebra::{Point2, Vector2};
-use rapier2d::prelude::{
-    ActiveEvents, BroadPhaseBvh, CCDSolver, ColliderBuilder, ColliderSet, CollisionEvent,
-    ContactPair, ImpulseJointSet, IntegrationParameters, IslandManager, MultibodyJointSet,
-    NarrowPhase, PhysicsPipeline, Pose, RigidBody, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
-    SoftBodySet, SoftBodyTearEvent, Vector,
-};
 
 use crate::controller::{ControllerParams, MotionCommand, PathTracker, WheelSpeedLoop};
 use crate::error::SimError;
+use crate::physics::{PhysicsWorld, VehicleBody};
 use crate::scenario::Scenario;
 use crate::track::TrackGeometry;
-use crate::world::{World, to_glam};
 
 /// Standard gravity, m/s² (normal loads of the wheels; the plane of motion has no gravity).
 pub const G_MPS2: f64 = 9.806_65;
@@ -150,157 +139,6 @@ impl VehicleParams {
     }
 }
 
-/// Counts contacts that start between the vehicle and anything else.
-#[derive(Debug, Default)]
-struct ContactCounter {
-    started: AtomicU32,
-}
-
-impl rapier2d::pipeline::EventHandler for ContactCounter {
-    fn handle_collision_event(
-        &self,
-        _bodies: &RigidBodySet,
-        _colliders: &ColliderSet,
-        event: CollisionEvent,
-        _contact_pair: Option<&ContactPair>,
-    ) {
-        if event.started() {
-            self.started.fetch_add(1, Ordering::Relaxed);
-        }
-    }
-
-    fn handle_contact_force_event(
-        &self,
-        _dt: f32,
-        _bodies: &RigidBodySet,
-        _colliders: &ColliderSet,
-        _contact_pair: &ContactPair,
-        _total_force_magnitude: f32,
-    ) {
-    }
-
-    fn handle_soft_body_tear_event(&self, _soft_bodies: &SoftBodySet, _event: &SoftBodyTearEvent) {}
-}
-
-/// A rapier2d world holding the static colliders of a [`World`] (outer walls and obstacles)
-/// and the vehicle body: the bare physics, also what the benchmark compares against.
-pub struct PhysicsWorld {
-    pipeline: PhysicsPipeline,
-    params: IntegrationParameters,
-    islands: IslandManager,
-    broad_phase: BroadPhaseBvh,
-    narrow_phase: NarrowPhase,
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    impulse_joints: ImpulseJointSet,
-    multibody_joints: MultibodyJointSet,
-    soft_bodies: SoftBodySet,
-    ccd: CCDSolver,
-    contacts: ContactCounter,
-}
-
-impl PhysicsWorld {
-    /// The static colliders of `world`, stepped every `dt_s` seconds.
-    pub fn new(world: &World, dt_s: f64) -> Result<Self, SimError> {
-        let mut bodies = RigidBodySet::new();
-        let mut colliders = ColliderSet::new();
-        let ground = bodies.insert(RigidBodyBuilder::fixed());
-        for (_, pose, shape) in world.physics_shapes()? {
-            colliders.insert_with_parent(
-                ColliderBuilder::new(shape).position(pose).friction(0.5),
-                ground,
-                &mut bodies,
-            );
-        }
-        let params = IntegrationParameters {
-            dt: dt_s as f32,
-            // One solver iteration: the vehicle is the only dynamic body and touches a wall
-            // only in a collision, and 1–2 ms steps are already short. Rapier's default of 4
-            // is for stacks of bodies at 60 Hz; here it doubled the cost of a step.
-            num_solver_iterations: 1,
-            ..IntegrationParameters::default()
-        };
-        Ok(Self {
-            pipeline: PhysicsPipeline::new(),
-            params,
-            islands: IslandManager::new(),
-            broad_phase: BroadPhaseBvh::new(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders,
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
-            contacts: ContactCounter::default(),
-        })
-    }
-
-    /// Adds the vehicle's body with its reference point (the middle of the driven axle) at
-    /// `position`, heading `heading_rad`: a box footprint `chassis_offset_m` ahead of it, of
-    /// the vehicle's mass, reporting collision events.
-    pub fn add_vehicle(
-        &mut self,
-        params: &VehicleParams,
-        position: Point2<f64>,
-        heading_rad: f64,
-    ) -> RigidBodyHandle {
-        let body = self.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(Pose::new(to_glam(position), heading_rad as f32))
-                .can_sleep(false),
-        );
-        self.colliders.insert_with_parent(
-            ColliderBuilder::cuboid(
-                (params.length_m / 2.0) as f32,
-                (params.width_m / 2.0) as f32,
-            )
-            .translation(Vector::new(params.chassis_offset_m as f32, 0.0))
-            .mass(params.mass_kg as f32)
-            .friction(0.5)
-            .restitution(0.0)
-            .active_events(ActiveEvents::COLLISION_EVENTS),
-            body,
-            &mut self.bodies,
-        );
-        body
-    }
-
-    /// One physics step of `dt_s`.
-    pub fn step(&mut self) {
-        self.pipeline.step(
-            Vector::ZERO,
-            &self.params,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &self.contacts,
-        );
-    }
-
-    /// A body, if the handle is valid.
-    pub fn body(&self, handle: RigidBodyHandle) -> Option<&RigidBody> {
-        self.bodies.get(handle)
-    }
-
-    /// A body to apply forces to, if the handle is valid.
-    pub fn body_mut(&mut self, handle: RigidBodyHandle) -> Option<&mut RigidBody> {
-        self.bodies.get_mut(handle)
-    }
-
-    /// Contacts that have started since the world was built.
-    pub fn contacts_started(&self) -> u32 {
-        self.contacts.started.load(Ordering::Relaxed)
-    }
-}
-
 /// State of one driven wheel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Wheel {
@@ -348,7 +186,7 @@ fn wheel_force(
 /// The vehicle in its world: physics, wheels, controller, track progress and ground truth.
 pub struct VehicleSim {
     physics: PhysicsWorld,
-    body: RigidBodyHandle,
+    body: VehicleBody,
     params: VehicleParams,
     controller: ControllerParams,
     /// Speed profile, path tracker and the controller's progress along the track.
@@ -389,7 +227,13 @@ impl VehicleSim {
         let dt_s = 1.0 / scenario.physics_hz;
         let mut physics = PhysicsWorld::new(&scenario.world, dt_s)?;
         let (start, heading) = scenario.track.start_pose();
-        let body = physics.add_vehicle(&params, start, heading);
+        let body = VehicleBody::new(
+            &mut physics,
+            &params,
+            start,
+            heading,
+            scenario.physics_stepping,
+        );
         let wheel = |y_m| Wheel {
             y_m,
             speed_radps: 0.0,
@@ -460,45 +304,41 @@ impl VehicleSim {
     pub fn step_with_voltages(&mut self, volts: [f64; 2]) {
         let p = self.params;
         let dt = self.dt_s;
-        let Some(body) = self.physics.body_mut(self.body) else {
-            return;
-        };
-        let rot = body.rotation();
-        let (cos, sin) = (f64::from(rot.cos()), f64::from(rot.sin()));
-        let (fwd, left) = (Vector2::new(cos, sin), Vector2::new(-sin, cos));
-        let origin = from_glam(body.translation());
-        body.reset_forces(false);
-        for (wheel, v) in self.wheels.iter_mut().zip(volts) {
-            let v = v.clamp(-p.motor_max_v, p.motor_max_v);
-            let contact = origin + left * wheel.y_m;
-            let vel = from_glam(body.velocity_at_point(to_glam(contact))).coords;
-            let fx = wheel_force(&p, wheel, v, vel.dot(&fwd), dt);
-            let limit = p.friction_mu * p.wheel_normal_n();
-            let lateral_limit = (limit * limit - fx * fx).max(0.0).sqrt();
-            let fy = (-p.lateral_stiffness_n_per_mps * vel.dot(&left))
-                .clamp(-lateral_limit, lateral_limit);
-            let force = fwd * fx + left * fy;
-            body.add_force_at_point(to_glam_v(force), to_glam(contact), true);
-        }
+        let (fwd, left) = self.body.axes();
+        let origin = self.body.motion().origin_m;
+        let com = self.body.com_m();
         // Rolling resistance of the wheels and the caster, C_rr·m·g against the motion of the
         // centre of mass, ramped in over `rolling_smoothing_mps`.
-        let v_com = from_glam(body.linvel()).coords;
+        let v_com = self.body.motion().com_velocity_mps;
         let speed = v_com.norm();
+        let mut force = Vector2::zeros();
         if speed > 0.0 {
             let magnitude = p.rolling_resistance
                 * p.mass_kg
                 * G_MPS2
                 * (speed / p.rolling_smoothing_mps).min(1.0);
-            body.add_force(to_glam_v(-v_com / speed * magnitude), true);
+            force -= v_com / speed * magnitude;
         }
-        self.physics.step();
+        let mut torque = 0.0;
+        for (wheel, v) in self.wheels.iter_mut().zip(volts) {
+            let v = v.clamp(-p.motor_max_v, p.motor_max_v);
+            let contact = origin + left * wheel.y_m;
+            let vel = self.body.velocity_at(contact);
+            let fx = wheel_force(&p, wheel, v, vel.dot(&fwd), dt);
+            let limit = p.friction_mu * p.wheel_normal_n();
+            let lateral_limit = (limit * limit - fx * fx).max(0.0).sqrt();
+            let fy = (-p.lateral_stiffness_n_per_mps * vel.dot(&left))
+                .clamp(-lateral_limit, lateral_limit);
+            let f = fwd * fx + left * fy;
+            let r = contact - com;
+            force += f;
+            torque += r.x * f.y - r.y * f.x;
+        }
+        self.body.step(&mut self.physics, force, torque);
         self.steps += 1;
-        let Some(body) = self.physics.body(self.body) else {
-            return;
-        };
-        let velocity = from_glam(body.velocity_at_point(body.translation())).coords;
-        let rot = body.rotation();
-        let (cos, sin) = (f64::from(rot.cos()), f64::from(rot.sin()));
+        let motion = *self.body.motion();
+        let velocity = self.body.velocity_at(motion.origin_m);
+        let (sin, cos) = motion.heading_rad.sin_cos();
         let dv = (velocity - self.velocity) / dt;
         // World → body frame: rotate by −heading.
         self.accel_body = Vector2::new(cos * dv.x + sin * dv.y, -sin * dv.x + cos * dv.y);
@@ -507,11 +347,8 @@ impl VehicleSim {
 
     /// Pose of the reference point: position (m) and heading (rad).
     pub fn pose(&self) -> (Point2<f64>, f64) {
-        self.physics
-            .body(self.body)
-            .map_or((Point2::origin(), 0.0), |b| {
-                (from_glam(b.translation()), f64::from(b.rotation().angle()))
-            })
+        let m = self.body.motion();
+        (m.origin_m, m.heading_rad)
     }
 
     /// Simulated time, µs.
@@ -529,10 +366,7 @@ impl VehicleSim {
             heading_rad,
             velocity_mps: self.velocity,
             accel_body_mps2: self.accel_body,
-            yaw_rate_radps: self
-                .physics
-                .body(self.body)
-                .map_or(0.0, |b| f64::from(b.angvel())),
+            yaw_rate_radps: self.body.motion().yaw_rate_radps,
         }
     }
 
@@ -580,16 +414,13 @@ impl VehicleSim {
         &self.params
     }
 
+    /// Whether rapier stepped the world in the last step (see [`crate::physics::Stepping`]).
+    pub fn near_contact(&self) -> bool {
+        self.body.near_contact()
+    }
+
     /// Physics step, s.
     pub fn dt_s(&self) -> f64 {
         self.dt_s
     }
-}
-
-fn from_glam(v: Vector) -> Point2<f64> {
-    Point2::new(f64::from(v.x), f64::from(v.y))
-}
-
-fn to_glam_v(v: Vector2<f64>) -> Vector {
-    Vector::new(v.x as f32, v.y as f32)
 }

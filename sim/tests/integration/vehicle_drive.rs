@@ -3,9 +3,11 @@
 // Helpers outside #[test] functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
+use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
-use feel_sim::{ControllerParams, Scenario, VehicleParams, VehicleSim, load_scenario};
+use feel_sim::physics::Stepping;
+use feel_sim::{Scenario, VehicleSim, load_scenario};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -199,12 +201,22 @@ fn steering_by_an_offset_pose_moves_the_vehicle_off_the_line() {
     );
 }
 
-/// RMS of the true yaw rate about its own 40 ms moving average over the drive of `s` after
-/// calibration, rad/s: a 25 Hz limit cycle (period 40 ms) shows up in full, the decaying
-/// ringing at the curve entries in part, the tracker's own turns (≈ 0.7 Hz) hardly at all.
-fn yaw_wobble_radps(s: &Scenario, controller: ControllerParams) -> (f64, bool) {
-    let mut sim = VehicleSim::with_params(s, VehicleParams::default(), controller).unwrap();
-    let window = (0.04 * s.physics_hz).round() as usize;
+/// RMS of `rates` (sampled at `hz`) about their own 40 ms moving average, rad/s: a 25 Hz
+/// oscillation (period 40 ms) shows up in full, the steps at curve entries in part, the
+/// tracker's own turns (≈ 0.7 Hz) hardly at all.
+fn wobble_radps(rates: &[f64], hz: f64) -> f64 {
+    let window = (0.04 * hz).round() as usize;
+    let deviations: Vec<f64> = rates
+        .windows(window)
+        .map(|w| w[window / 2] - w.iter().sum::<f64>() / window as f64)
+        .collect();
+    (deviations.iter().map(|d| d * d).sum::<f64>() / deviations.len() as f64).sqrt()
+}
+
+/// The true yaw rate at every step of the drive of `s` after calibration, rad/s, and whether
+/// the drive finished.
+fn yaw_rates(s: &Scenario) -> (Vec<f64>, bool) {
+    let mut sim = VehicleSim::new(s).unwrap();
     let mut rates = Vec::new();
     while !sim.finished() && sim.time_us() < 60_000_000 {
         sim.step(None);
@@ -212,37 +224,75 @@ fn yaw_wobble_radps(s: &Scenario, controller: ControllerParams) -> (f64, bool) {
             rates.push(sim.truth().yaw_rate_radps);
         }
     }
-    let deviations: Vec<f64> = rates
-        .windows(window)
-        .map(|w| w[window / 2] - w.iter().sum::<f64>() / window as f64)
-        .collect();
-    let rms = (deviations.iter().map(|d| d * d).sum::<f64>() / deviations.len() as f64).sqrt();
-    (rms, sim.finished())
+    (rates, sim.finished())
 }
 
 #[test]
-fn no_yaw_limit_cycle_at_any_physics_rate() {
-    // The wheel loops' gains scale with the step (ControllerParams): at every allowed rate
-    // the race track's curves are driven without the 25 Hz yaw wobble.
+fn the_wobble_measure_sees_a_25_hz_oscillation_in_full() {
+    // 0.1 rad/s at 25 Hz on a slow turn: the 40 ms mean cancels the sine, leaving its RMS
+    // 0.1/√2, while the 0.5 Hz turn adds almost nothing.
+    let hz = 1000.0;
+    let rates: Vec<f64> = (0..10_000)
+        .map(|k| {
+            let t = k as f64 / hz;
+            0.5 * (std::f64::consts::TAU * 0.5 * t).sin()
+                + 0.1 * (std::f64::consts::TAU * 25.0 * t).sin()
+        })
+        .collect();
+    let w = wobble_radps(&rates, hz);
+    assert!(
+        (w / (0.1 / 2f64.sqrt()) - 1.0).abs() < 0.02,
+        "wobble {w} rad/s"
+    );
+}
+
+#[test]
+fn the_race_track_is_driven_without_yaw_wobble_at_any_physics_rate() {
+    // Measured: 0.0030 rad/s at 1 kHz, 0.0033 at 500 Hz, 0.0042 at 250 Hz, all of it the
+    // response to the curvature steps at the curve entries. (While the body's torques were
+    // never reset, they summed over the steps and drove a 25 Hz limit cycle: 0.26 rad/s.)
     let mut s = scenario("e1-race-high");
     for hz in [250.0, 500.0, 1000.0] {
         s.physics_hz = hz;
-        let (wobble, finished) = yaw_wobble_radps(&s, ControllerParams::default());
+        let (rates, finished) = yaw_rates(&s);
         assert!(finished, "did not finish at {hz} Hz");
-        // Measured: 0.022 rad/s at 1 kHz, 0.011 at 500 Hz, 0.006 at 250 Hz.
-        assert!(wobble < 0.05, "yaw wobble {wobble} rad/s at {hz} Hz");
+        let wobble = wobble_radps(&rates, hz);
+        assert!(wobble < 0.01, "yaw wobble {wobble} rad/s at {hz} Hz");
         let d = drive(&s);
         assert_eq!(d.collisions, 0, "at {hz} Hz");
         assert!(d.xte_rms_m < 0.05, "xte rms {} at {hz} Hz", d.xte_rms_m);
     }
-    // The test can fail: the former gains (kp = 1 V per rad/s, ki = 5 V per rad) wobble at
-    // 1 kHz (about 0.25 rad/s).
-    s.physics_hz = 1000.0;
-    let former = ControllerParams {
-        kp_v_per_radps: 1.0,
-        ki_v_per_rad: 5.0,
-        ..ControllerParams::default()
-    };
-    let (wobble, _) = yaw_wobble_radps(&s, former);
-    assert!(wobble > 0.1, "former gains: yaw wobble only {wobble} rad/s");
+}
+
+#[test]
+fn contact_aware_stepping_follows_rapier_stepping() {
+    // Free of contacts the body moves by rapier's scheme either way; rapier works in f32, so
+    // the paths part by its rounding alone. Measured: 0.30 mm on the race lap, 0.80 mm in
+    // the cluttered room, 3.3 mm over the 25 m corridor.
+    for (name, bound_m) in [
+        ("e1-race-high", 1e-3),
+        ("e2-straight-high", 2e-3),
+        ("e3-straight-high", 6e-3),
+    ] {
+        let mut s = scenario(name);
+        assert_eq!(s.physics_stepping, Stepping::ContactAware, "the default");
+        let mut own = VehicleSim::new(&s).unwrap();
+        s.physics_stepping = Stepping::EveryStep;
+        let mut rapier = VehicleSim::new(&s).unwrap();
+        let (mut apart_m, mut apart_rad, mut rapier_steps) = (0.0f64, 0.0f64, 0);
+        while !(own.finished() && rapier.finished()) && own.time_us() < 60_000_000 {
+            own.step(None);
+            rapier.step(None);
+            let ((p, h), (q, g)) = (own.pose(), rapier.pose());
+            apart_m = apart_m.max((p - q).norm());
+            apart_rad = apart_rad.max(((h - g + PI).rem_euclid(TAU) - PI).abs());
+            rapier_steps += u32::from(own.near_contact());
+        }
+        assert!(own.finished() && rapier.finished(), "{name}");
+        assert_eq!(own.time_us(), rapier.time_us(), "{name}: arrival");
+        assert!(apart_m < bound_m, "{name}: {apart_m} m apart");
+        assert!(apart_rad < 1e-3, "{name}: headings {apart_rad} rad apart");
+        // Paper tracks keep every collider beyond the margin.
+        assert_eq!(rapier_steps, 0, "{name}: rapier stepped near a collider");
+    }
 }

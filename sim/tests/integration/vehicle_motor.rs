@@ -1,12 +1,15 @@
-//! Motor and tyre physics against closed forms: no-load speed, stall-torque acceleration,
-//! slip beyond the traction limit; and a wall across the track.
+//! Rigid-body, motor and tyre physics against closed forms: a force and torque pulse,
+//! no-load speed, stall-torque acceleration, slip beyond the traction limit; and a wall
+//! across the track.
 
 // Helpers outside #[test] functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
 use std::io::Write;
 
+use feel_sim::physics::{PhysicsWorld, Stepping, VehicleBody};
 use feel_sim::{ControllerParams, VehicleParams, VehicleSim, load_scenario};
+use nalgebra::{Point2, Vector2};
 
 /// A scenario file in a temporary folder next to a world file; returns the scenario path.
 fn write_files(tag: &str, world: &str, scenario: &str) -> std::path::PathBuf {
@@ -36,6 +39,55 @@ fn hall(tag: &str) -> feel_sim::Scenario {
 
 fn speed(sim: &VehicleSim) -> f64 {
     sim.truth().velocity_mps.norm()
+}
+
+#[test]
+fn a_one_step_push_changes_the_motion_by_the_closed_form_and_no_further() {
+    // The footprint, a uniform 0.30 × 0.25 m box of 2.5 kg, has I = m·(L² + W²)/12 about its
+    // centre, the centre of mass. A force F and torque τ for one step dt give v = F·dt/m and
+    // ω = τ·dt/I, which then hold: no force or torque may linger into later steps.
+    let s = hall("push");
+    let dt = 1.0 / s.physics_hz;
+    let inertia = 2.5 * (0.30f64.powi(2) + 0.25f64.powi(2)) / 12.0;
+    let (force, torque) = (Vector2::new(500.0, -250.0), 5.0);
+    // Rapier keeps positions in f32, 0.95 µm apart at 15 m: each of its steps may round by
+    // half of that. The body's own integration is f64 (rapier's f32 centre-of-mass offset
+    // is still 0.7 nm off 0.03 m).
+    let rounding_m = 101.0 * 0.5 * f64::from(15.0f32.next_up() - 15.0);
+    for (stepping, position_bound_m) in [
+        (Stepping::ContactAware, 1e-8),
+        (Stepping::EveryStep, rounding_m),
+    ] {
+        let mut world = PhysicsWorld::new(&s.world, dt).unwrap();
+        let params = VehicleParams::default();
+        let start = Point2::new(15.0, 15.0);
+        let mut body = VehicleBody::new(&mut world, &params, start, 0.0, stepping);
+        body.step(&mut world, force, torque);
+        for _ in 0..100 {
+            body.step(&mut world, Vector2::zeros(), 0.0);
+        }
+        let m = body.motion();
+        let w = torque * dt / inertia;
+        assert!(
+            (m.yaw_rate_radps / w - 1.0).abs() < 1e-4,
+            "{stepping:?}: yaw rate {} rad/s, τ·dt/I = {w}",
+            m.yaw_rate_radps
+        );
+        let v = force * (dt / 2.5);
+        assert!(
+            (m.com_velocity_mps - v).norm() < 1e-4 * v.norm(),
+            "{stepping:?}: velocity {:?} m/s, F·dt/m = {v:?}",
+            m.com_velocity_mps
+        );
+        // The centre of mass (0.03 m ahead of the origin) has moved at v for 101 steps: the
+        // push's own step moves the pose with the new velocity (symplectic Euler).
+        let com = start + Vector2::new(0.03, 0.0) + v * (101.0 * dt);
+        assert!(
+            (body.com_m() - com).norm() < position_bound_m,
+            "{stepping:?}: centre of mass at {:?}, expected {com:?}",
+            body.com_m()
+        );
+    }
 }
 
 #[test]
@@ -125,6 +177,10 @@ fn a_wall_across_the_track_stops_the_vehicle_and_counts_a_collision() {
         sim.step(None);
     }
     assert!(sim.collisions() >= 1, "no collision reported");
+    assert!(
+        sim.near_contact(),
+        "rapier does not step the body at the wall"
+    );
     assert!(!sim.finished());
     // The footprint's front edge is 0.03 + 0.15 = 0.18 m ahead of the reference point.
     let x = sim.truth().position_m.x;
