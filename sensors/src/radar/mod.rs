@@ -91,6 +91,12 @@ pub struct Awr1843Params {
     pub map_sigma_m: f64,
     /// Fewest matched points for a position fix.
     pub min_match_points: usize,
+    /// Smallest share of the points offered to the match that it must pair for a fix. In
+    /// the cluttered office a match on track pairs 45–65 % of them (corners, ghosts and
+    /// false alarms make the rest); one that pairs a few has slid off the map, and its fix
+    /// would seed the next frame's prior (e2-race-low: 4 of 51 paired 0.9 m off, and the
+    /// next frames locked 2.8 m off with σ 0.1 m).
+    pub min_match_fraction: f64,
     /// Velocity variance when the Doppler fit fails, (m/s)².
     pub unknown_velocity_var_m2ps2: f64,
     /// Fix latency after the frame, µs: on-chip processing ≈1.3 ms (SDK demo inter-frame
@@ -123,6 +129,7 @@ impl Default for Awr1843Params {
             prior_sigma_m: 1.0,
             map_sigma_m: 0.02,
             min_match_points: 4,
+            min_match_fraction: 0.3,
             unknown_velocity_var_m2ps2: 100.0,
             latency_us: 2_000,
         }
@@ -185,6 +192,7 @@ impl Awr1843Params {
             "in (0, 1)",
         )?;
         probability(SENSOR, "multipath_probability", self.multipath_probability)?;
+        probability(SENSOR, "min_match_fraction", self.min_match_fraction)?;
         require(
             self.min_match_points >= 2,
             SENSOR,
@@ -1010,6 +1018,11 @@ impl Awr1843 {
         use_point: &[bool],
     ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
         let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
+        let offered = use_point.iter().filter(|u| **u).count();
+        let min_pairs = self
+            .p
+            .min_match_points
+            .max((self.p.min_match_fraction * offered as f64).ceil() as usize);
         let map_var = self.p.map_sigma_m.powi(2);
         let heading_var = heading.sigma_rad * heading.sigma_rad;
         let heading = heading.rad;
@@ -1064,7 +1077,7 @@ impl Awr1843 {
             let step = -(cov * (grad + prior_info * (x - prior)));
             x += step;
             let m = self.pairs.len();
-            result = (m >= self.p.min_match_points).then(|| {
+            result = (m >= min_pairs).then(|| {
                 let chi2: f64 = self
                     .pairs
                     .iter()

@@ -458,61 +458,94 @@ fn covariance_covers_the_heading_error() {
     assert!(blind > 2.0 * exact, "{blind} vs {exact}");
 }
 
+/// Starts 0.7–2.1 m from the truth (1.5, 4.0) in the cluttered room, in every direction but
+/// backwards.
+const LOST_STARTS: [(f64, f64); 8] = [
+    (3.0, 5.0),
+    (3.5, 4.0),
+    (3.0, 4.0),
+    (2.5, 4.7),
+    (3.0, 3.0),
+    (2.0, 5.2),
+    (3.5, 4.5),
+    (3.2, 3.5),
+];
+
+/// Over 1 s drives along y = 4 from (1.5, 4.0) by radars with parameters `p` that believe
+/// they start at each of `starts`, 20 seeds each: how many drives end within 10 cm, and how
+/// many fixes on the way were confidently wrong (more than 0.3 m and 4σ off).
+fn lost_drives(p: Awr1843Params, starts: &[(f64, f64)]) -> (usize, usize) {
+    let (mut recovered, mut wrong) = (0, 0);
+    for &start in starts {
+        for seed in 1..=20 {
+            let run = drive(
+                radar_in(p, cluttered(), start, seed),
+                (1.5, 4.0),
+                0.0,
+                ImuHeading::exact(0.0),
+                130,
+            );
+            for (truth, frame) in &run {
+                let (Some(fix), Some(cov)) = (frame.fix, frame.position_cov_m2) else {
+                    continue;
+                };
+                let e = fix.position_m - truth.position_m.coords;
+                let nees = cov.try_inverse().map_or(f64::INFINITY, |i| e.dot(&(i * e)));
+                wrong += usize::from(e.norm() > 0.3 && nees > 16.0);
+            }
+            let (truth, frame) = run.last().unwrap();
+            let error = frame.fix.map_or(f64::INFINITY, |f| {
+                (f.position_m - truth.position_m.coords).norm()
+            });
+            recovered += usize::from(error < 0.1);
+        }
+    }
+    (recovered, wrong)
+}
+
 #[test]
 fn a_lost_match_finds_the_map_again() {
     // The radar starts believing it is up to 2 m from where it is, beyond the 0.5 m gate: the
     // gate widens frame by frame until the walls and furniture pull the fix back. ICP is
     // local: from farther away, or with furniture between, it may settle elsewhere, and
     // whether it does depends on the noise, so this counts recoveries over seeds.
-    let recoveries = |recovery_gate_m: f64, starts: &[(f64, f64)]| {
-        let p = Awr1843Params {
-            recovery_gate_m,
-            ..Awr1843Params::default()
-        };
-        let mut recovered = 0;
-        for &start in starts {
-            for seed in 1..=20 {
-                let run = drive(
-                    radar_in(p, cluttered(), start, seed),
-                    (1.5, 4.0),
-                    0.0,
-                    ImuHeading::exact(0.0),
-                    130,
-                );
-                let (truth, frame) = run.last().unwrap();
-                let error = frame.fix.map_or(f64::INFINITY, |f| {
-                    (f.position_m - truth.position_m.coords).norm()
-                });
-                recovered += usize::from(error < 0.1);
-            }
-        }
-        recovered
+    let with_gate = |recovery_gate_m: f64| Awr1843Params {
+        recovery_gate_m,
+        ..Awr1843Params::default()
     };
-    // Starts 0.7–2.1 m from the truth (1.5, 4.0), in every direction but backwards; within
-    // 10 cm after 1 s in 85 % of these 160 drives (20 seeds each) when this was written.
-    let starts = [
-        (3.0, 5.0),
-        (3.5, 4.0),
-        (3.0, 4.0),
-        (2.5, 4.7),
-        (3.0, 3.0),
-        (2.0, 5.2),
-        (3.5, 4.5),
-        (3.2, 3.5),
-    ];
-    let widening = recoveries(2.0, &starts);
-    assert!(widening >= 120, "{widening} of 160 drives recovered");
+    // Measured: 159 of the 160 drives within 10 cm after 1 s (136 before a match had to pair
+    // 30 % of its points).
+    let (widening, _) = lost_drives(with_gate(2.0), &LOST_STARTS);
+    assert!(widening >= 150, "{widening} of 160 drives recovered");
     // The doubling gate is what does it: held at 0.5 m, the match stays lost from the two
     // farthest starts.
     let farthest = [(3.5, 4.0), (3.5, 4.5)];
-    let held = recoveries(0.5, &farthest);
-    let widened = recoveries(2.0, &farthest);
+    let (held, _) = lost_drives(with_gate(0.5), &farthest);
+    let (widened, _) = lost_drives(with_gate(2.0), &farthest);
     eprintln!(
         "recovered {widening} of 160; farthest starts: {held} of 40 held, {widened} widening"
     );
     assert!(
-        held <= 12 && widened >= 24,
+        held <= 12 && widened >= 36,
         "from the farthest starts {held} of 40 recovered with the 0.5 m gate, {widened} with 2 m"
+    );
+}
+
+#[test]
+fn a_match_that_pairs_few_of_its_points_gives_no_fix() {
+    // On the way back from a wrong start, a match pairing a handful of its points reports
+    // a fix far off with a small σ. Measured over the 160 drives (≈20 000 fixes): none
+    // confidently wrong when 30 % must pair, 3238 when any 4 points do.
+    let (_, wrong) = lost_drives(Awr1843Params::default(), &LOST_STARTS);
+    assert!(wrong <= 20, "{wrong} confidently wrong fixes");
+    let anything = Awr1843Params {
+        min_match_fraction: 0.0,
+        ..Awr1843Params::default()
+    };
+    let (_, wrong_anyway) = lost_drives(anything, &LOST_STARTS);
+    assert!(
+        wrong_anyway >= 1000,
+        "only {wrong_anyway} without the share"
     );
 }
 
