@@ -26,8 +26,7 @@ pub const UWB_MAX_HZ: f64 = 10.0;
 /// Highest AWR1843 frame rate used in the paper, Hz (§IV-A: f_r(max) = 130 Hz).
 pub const RADAR_MAX_HZ: f64 = 130.0;
 /// Physics rates the scenario may ask for, Hz: divisors of the 1 kHz IMU/EKF rate (§IV-A)
-/// down to 250 Hz, where the explicit tyre forces are still stable (stiffness·dt/(m/2) ≤ 0.5)
-/// and the wheel loops' gains, scaled with the step, stay clear of the yaw limit cycle.
+/// down to 250 Hz, where the explicit tyre forces are still stable (stiffness·dt/(m/2) ≤ 0.5).
 pub const PHYSICS_RATES_HZ: [f64; 3] = [250.0, 500.0, 1000.0];
 /// Longest lap, m (bounds the footprint check: 200 000 poses).
 pub const MAX_LAP_M: f64 = 10_000.0;

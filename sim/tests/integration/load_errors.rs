@@ -279,3 +279,12 @@ fn physics_rate_must_be_an_allowed_divisor_of_1_khz() {
         "{msg}"
     );
 }
+
+#[test]
+fn unknown_physics_stepping_names_the_choices() {
+    let msg = scenario_error("stepping", "physics_stepping: Sometimes");
+    assert!(
+        msg.contains("Sometimes") && msg.contains("ContactAware") && msg.contains("EveryStep"),
+        "{msg}"
+    );
+}
