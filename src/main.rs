@@ -37,8 +37,9 @@ enum Command {
     /// same whatever --threads and however the batch is sharded. Finished jobs are kept
     /// (DIR/jobs/); --resume continues a killed batch.
     Batch(BatchArgs),
-    /// Measure the simulator's speed: real-time factor, per-part breakdown, and the bare
-    /// physics loop over the same world (build with --release).
+    /// Measure the simulator's speed: real-time factor, per-part breakdown, the same loop
+    /// with rapier stepping the vehicle every step, and the bare physics loop over the same
+    /// world (build with --release).
     Bench {
         /// Scenario to time (default: E2 straight at 4 km/h, three estimators, maximum rates).
         #[arg(default_value = "scenarios/e2-straight-high.ron")]
