@@ -8,6 +8,10 @@
 //! the list such that *every* listed rate ≥ f is within the tolerance (a lucky dip at a low
 //! rate does not count); on a monotone curve this is the literal definition.
 //!
+//! Every rate's runs use the same seeds as the maximum-rate runs, so each rate also gets the
+//! paired change in RMSE against them with its 95 % confidence interval; where that interval
+//! is wider than the tolerance, the seeds do not resolve γ and a note says how many would.
+//!
 //! Output directory `DIR`: `characterize.csv`, `fig5.png`, `asa.ron` (the ready `asa:` block).
 
 use std::fmt::Write as _;
@@ -148,6 +152,9 @@ pub struct CurvePoint {
     pub rate_hz: f64,
     /// RMSE of the primary estimator over scenarios × seeds, m.
     pub rmse: Stats,
+    /// Change in RMSE against the maximum-rate run of the same scenario and seed, over
+    /// scenarios × seeds, m (positive: worse than at the maximum rates).
+    pub rmse_change: Stats,
     /// Mean of the runs' mean sensing power, W.
     pub sensing_power_w: f64,
 }
@@ -226,32 +233,48 @@ where
     }
     let summaries = run_jobs(&jobs, threads, &run)?;
     let per = spec.scenarios.len() * spec.seeds as usize;
+    let rmses: Vec<Vec<f64>> = (0..settings.len())
+        .map(|k| {
+            summaries[k * per..(k + 1) * per]
+                .iter()
+                .zip(&jobs[k * per..(k + 1) * per])
+                .map(|(s, j)| primary_rmse(s, &j.what))
+                .collect::<Result<_, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    // The lists end at the maxima (checked on loading): the reference runs exist.
+    let reference = settings
+        .iter()
+        .position(|&s| s == (UWB_MAX_HZ, RADAR_MAX_HZ))
+        .and_then(|k| rmses.get(k))
+        .ok_or_else(|| SweepError::Run {
+            what: "characterization at the maximum rates".into(),
+            error: "no runs".into(),
+        })?;
     let mut scored = Vec::with_capacity(settings.len());
     for (k, setting) in settings.iter().enumerate() {
-        let runs = &summaries[k * per..(k + 1) * per];
-        let rmse: Vec<f64> = runs
-            .iter()
-            .zip(&jobs[k * per..(k + 1) * per])
-            .map(|(s, j)| primary_rmse(s, &j.what))
-            .collect::<Result<_, _>>()?;
-        let power = runs
+        let power = summaries[k * per..(k + 1) * per]
             .iter()
             .map(|s| s.energy.mean_sensing_power_w)
             .sum::<f64>()
             / per as f64;
-        let stats = Stats::of(&rmse).ok_or_else(|| SweepError::Run {
-            what: format!("characterization at {setting:?}"),
-            error: "no runs".into(),
-        })?;
-        scored.push((*setting, stats, power));
+        let change: Vec<f64> = rmses[k].iter().zip(reference).map(|(a, b)| a - b).collect();
+        let (Some(rmse), Some(rmse_change)) = (Stats::of(&rmses[k]), Stats::of(&change)) else {
+            return Err(SweepError::Run {
+                what: format!("characterization at {setting:?}"),
+                error: "no runs".into(),
+            });
+        };
+        scored.push((*setting, rmse, rmse_change, power));
     }
     let curve = |pick: &dyn Fn(&(f64, f64)) -> Option<f64>| -> Vec<CurvePoint> {
         scored
             .iter()
-            .filter_map(|(s, rmse, p)| {
+            .filter_map(|(s, rmse, rmse_change, p)| {
                 pick(s).map(|rate_hz| CurvePoint {
                     rate_hz,
                     rmse: *rmse,
+                    rmse_change: *rmse_change,
                     sensing_power_w: *p,
                 })
             })
@@ -287,6 +310,8 @@ fn derive(uwb: Vec<CurvePoint>, radar: Vec<CurvePoint>, tolerance_m: f64) -> Cha
     let mut notes = Vec::new();
     let uwb_rates = rate_params(&uwb, gamma_u_hz, paper.uwb, "UWB", &mut notes);
     let radar_rates = rate_params(&radar, gamma_r_hz, paper.radar, "radar", &mut notes);
+    notes.extend(resolution_note(&uwb, tolerance_m, "UWB"));
+    notes.extend(resolution_note(&radar, tolerance_m, "radar"));
     Characterization {
         uwb,
         radar,
@@ -301,6 +326,26 @@ fn derive(uwb: Vec<CurvePoint>, radar: Vec<CurvePoint>, tolerance_m: f64) -> Cha
         },
         notes,
     }
+}
+
+/// A note when the widest 95 % interval of `curve`'s paired RMSE change is wider than
+/// `tolerance_m`: γ then rests on noise. The half-width falls as 1/√n, so about
+/// n·(half-width/tolerance)² runs per rate would bring it within the tolerance.
+fn resolution_note(curve: &[CurvePoint], tolerance_m: f64, sensor: &str) -> Option<String> {
+    let (rate_hz, n, half_width) = curve
+        .iter()
+        .filter_map(|p| Some((p.rate_hz, p.rmse_change.n, p.rmse_change.ci95_half_width?)))
+        .max_by(|a, b| a.2.total_cmp(&b.2))?;
+    (half_width > tolerance_m).then(|| {
+        let needed = (n as f64 * (half_width / tolerance_m).powi(2)).ceil();
+        format!(
+            "{sensor}: the 95 % interval of the RMSE change against the maximum rate is up to \
+             ±{:.1} cm (at {rate_hz} Hz, {n} runs per rate), wider than the {:.1} cm \
+             tolerance, so γ is not resolved; about {needed} runs per rate would resolve it",
+            half_width * 100.0,
+            tolerance_m * 100.0
+        )
+    })
 }
 
 /// f_min, γ and f_max of one sensor for the `asa:` block (ASA needs f_min < γ < f_max).
@@ -373,7 +418,7 @@ fn write_outputs(
     c: &Characterization,
 ) -> Result<PathBuf, SweepError> {
     let mut csv = String::from(
-        "sensor,rate_hz,uwb_hz,radar_hz,runs,rmse_mean_m,rmse_ci95_m,sensing_power_w_mean\n",
+        "sensor,rate_hz,uwb_hz,radar_hz,runs,rmse_mean_m,rmse_ci95_m,rmse_change_mean_m,rmse_change_ci95_m,sensing_power_w_mean\n",
     );
     let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
     for (sensor, curve) in [("uwb", &c.uwb), ("radar", &c.radar)] {
@@ -385,11 +430,13 @@ fn write_outputs(
             };
             let _ = writeln!(
                 csv,
-                "{sensor},{},{u},{r},{},{},{},{}",
+                "{sensor},{},{u},{r},{},{},{},{},{},{}",
                 p.rate_hz,
                 p.rmse.n,
                 p.rmse.mean,
                 opt(p.rmse.ci95_half_width),
+                p.rmse_change.mean,
+                opt(p.rmse_change.ci95_half_width),
                 p.sensing_power_w
             );
         }

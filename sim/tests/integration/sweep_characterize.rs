@@ -105,7 +105,58 @@ fn characterization_finds_gamma_saving_and_a_pasteable_block() {
     let power = crate::sweep_support::column(&header, &rows, "sensing_power_w_mean");
     // The first row is f_u = 1 Hz at f_r = 130 Hz.
     assert!((power[0] - m.sensing_w(1.0, 130.0)).abs() < 1e-12);
+    // The seed offset cancels in the paired change: the UWB rows' change is exactly
+    // 0.9·b_u·(e^(−f/τ_u) − e^(−10/τ_u)) (0.9: the stand-in's factor for the cluttered
+    // world), with no spread, so γ is resolved and no note says otherwise.
+    let change = crate::sweep_support::column(&header, &rows, "rmse_change_mean_m");
+    let spread = crate::sweep_support::column(&header, &rows, "rmse_change_ci95_m");
+    for (k, f) in PAPER_UWB_HZ.iter().enumerate() {
+        let expected = 0.9 * B_U_M * ((-f / TAU_U_HZ).exp() - (-10.0 / TAU_U_HZ).exp());
+        assert!(
+            (change[k] - expected).abs() < 1e-12,
+            "{f} Hz: {}",
+            change[k]
+        );
+        assert!(spread[k].abs() < 1e-12, "{f} Hz: ±{}", spread[k]);
+    }
+    assert!(
+        c.notes.iter().all(|n| !n.contains("not resolved")),
+        "{:?}",
+        c.notes
+    );
     assert_png(&dir.join("fig5.png"));
+}
+
+#[test]
+fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
+    // Two seeds whose RMSE moves by +1 cm and −1 cm at every rate below the maximum: the
+    // paired change is {+1, −1} cm, std √2 cm, and its 95 % half-width t(0.975, 1)·√2/√2 =
+    // 12.706 cm. Within 1 cm would take 2·12.706² = 322.9 → 323 runs per rate.
+    let dir = scratch("unresolved");
+    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
+    let first = feel_sim::batch::job_seed(&scenario.name, 0);
+    let spec = CharacterizeSpec::paper("noisy", vec![scenario], 2);
+    let c = characterize(&spec, &dir, 1, |s| {
+        let mut r = fake_run(s);
+        if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
+            r.estimators[0].rmse_m += if s.seed == first { 0.01 } else { -0.01 };
+        }
+        Ok(r)
+    })
+    .unwrap();
+    for sensor in ["UWB", "radar"] {
+        let note = c
+            .notes
+            .iter()
+            .find(|n| n.starts_with(sensor) && n.contains("not resolved"))
+            .unwrap_or_else(|| panic!("no {sensor} note in {:?}", c.notes));
+        assert!(
+            note.contains("±12.7 cm") && note.contains("about 323 runs per rate"),
+            "{note}"
+        );
+    }
+    let text = fs::read_to_string(dir.join("asa.ron")).unwrap();
+    assert!(text.contains("not resolved"), "{text}");
 }
 
 #[test]
