@@ -37,6 +37,19 @@ fn hall(tag: &str) -> feel_sim::Scenario {
     load_scenario(&path).unwrap()
 }
 
+/// A 12 × 8 m room with one drywall wall from `from` to `to`, and a straight drive along
+/// y = 4 m at 4 km/h that may touch it.
+fn one_wall(tag: &str, from: (f64, f64), to: (f64, f64)) -> feel_sim::Scenario {
+    let path = write_files(
+        tag,
+        &format!(
+            "World(size: (12.0, 8.0), obstacles: [(shape: Wall(to: {to:?}), at: {from:?}, material: Drywall)], anchors: [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7), (0.3, 7.7)])"
+        ),
+        r#"Scenario(world: "world.ron", track: Straight(from: (1.5, 4.0), to: (10.5, 4.0)), speed_kmh: 4.0, collisions_expected: true)"#,
+    );
+    load_scenario(&path).unwrap()
+}
+
 fn speed(sim: &VehicleSim) -> f64 {
     sim.truth().velocity_mps.norm()
 }
@@ -166,12 +179,7 @@ fn asking_beyond_the_traction_limit_makes_the_wheels_slip() {
 
 #[test]
 fn a_wall_across_the_track_stops_the_vehicle_and_counts_a_collision() {
-    let path = write_files(
-        "wall",
-        "World(size: (12.0, 8.0), obstacles: [(shape: Wall(to: (6.0, 6.0)), at: (6.0, 2.0), material: Drywall)], anchors: [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7), (0.3, 7.7)])",
-        r#"Scenario(world: "world.ron", track: Straight(from: (1.5, 4.0), to: (10.5, 4.0)), speed_kmh: 4.0, collisions_expected: true)"#,
-    );
-    let s = load_scenario(&path).unwrap();
+    let s = one_wall("wall", (6.0, 2.0), (6.0, 6.0));
     let mut sim = VehicleSim::new(&s).unwrap();
     for _ in 0..15_000 {
         sim.step(None);
@@ -186,4 +194,38 @@ fn a_wall_across_the_track_stops_the_vehicle_and_counts_a_collision() {
     let x = sim.truth().position_m.x;
     assert!(x < 6.0 - 0.17 && x > 6.0 - 0.20, "stopped at x = {x} m");
     assert!(speed(&sim) < 0.01, "still moving at {} m/s", speed(&sim));
+}
+
+#[test]
+fn passing_a_wall_closely_hands_the_body_to_rapier_and_back() {
+    // A wall 3 cm beside the footprint (half-width 0.125 m) for 4 m of the drive: rapier
+    // steps the vehicle along it, the body's own integration before and after, and the
+    // path is the one rapier alone drives (its f32 rounding apart).
+    let mut s = one_wall("pass", (4.0, 4.155), (8.0, 4.155));
+    let mut own = VehicleSim::new(&s).unwrap();
+    s.physics_stepping = Stepping::EveryStep;
+    let mut rapier = VehicleSim::new(&s).unwrap();
+    let (mut apart_m, mut handovers, mut near_steps, mut was_near) = (0.0f64, 0, 0, false);
+    while !(own.finished() && rapier.finished()) && own.time_us() < 30_000_000 {
+        own.step(None);
+        rapier.step(None);
+        apart_m = apart_m.max((own.pose().0 - rapier.pose().0).norm());
+        let near = own.near_contact();
+        handovers += usize::from(near != was_near);
+        near_steps += usize::from(near);
+        was_near = near;
+    }
+    assert!(own.finished() && rapier.finished());
+    assert_eq!((own.collisions(), rapier.collisions()), (0, 0));
+    // Into rapier's hands before the wall and back after it: two handovers. A corner 3 cm
+    // off the wall's line is within 5 cm of its end from 4 cm before it, so the footprint is
+    // near for 4 m + 2·0.04 m + its 0.30 m length = 4.38 m, 3.94 s at 1.111 m/s; the
+    // clearance is measured again every 2.5 cm of travel near a collider, up to 23 steps
+    // late at each end. Measured: 3956 steps, paths 0.21 mm apart.
+    assert_eq!(handovers, 2, "handovers");
+    assert!(
+        (3_920..3_990).contains(&near_steps),
+        "{near_steps} steps near the wall"
+    );
+    assert!(apart_m < 1e-3, "paths {apart_m} m apart");
 }
