@@ -336,12 +336,11 @@ impl VehicleSim {
         }
         self.body.step(&mut self.physics, force, torque);
         self.steps += 1;
-        let motion = *self.body.motion();
-        let velocity = self.body.velocity_at(motion.origin_m);
-        let (sin, cos) = motion.heading_rad.sin_cos();
+        let velocity = self.body.velocity_at(self.body.motion().origin_m);
         let dv = (velocity - self.velocity) / dt;
-        // World → body frame: rotate by −heading.
-        self.accel_body = Vector2::new(cos * dv.x + sin * dv.y, -sin * dv.x + cos * dv.y);
+        // World → body frame: the components along the body's axes.
+        let (fwd, left) = self.body.axes();
+        self.accel_body = Vector2::new(fwd.dot(&dv), left.dot(&dv));
         self.velocity = velocity;
     }
 

@@ -374,8 +374,6 @@ const PAIRING_SIGMAS: f64 = 2.0;
 struct SurfaceCache {
     origin: Vector2<f64>,
     heading_rad: f64,
-    /// cos and sin of `heading_rad`.
-    heading_cos_sin: (f64, f64),
     /// Whether the lines were ever cast.
     valid: bool,
     /// Largest depth step between two surfaces that still makes a corner, m (the match's
@@ -396,7 +394,6 @@ impl SurfaceCache {
             corner_depth_m,
             origin: Vector2::zeros(),
             heading_rad: 0.0,
-            heading_cos_sin: (1.0, 0.0),
             valid: false,
             cast: FanCast::new(rays),
             lines: vec![
@@ -479,8 +476,6 @@ impl SurfaceCache {
             self.lines[j].corner_clearance = self.lines[j].corner_clearance.min(run);
         }
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
-        let m = self.cast.rot.matrix();
-        self.heading_cos_sin = (m[(0, 0)], m[(1, 0)]);
     }
 
     /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
@@ -498,9 +493,11 @@ impl SurfaceCache {
         azimuth_sigma_rad: f64,
     ) -> Option<(Vector2<f64>, f64)> {
         // In the cast's sensor frame, where the bearing needs no wrapping.
-        let rel = world - self.origin;
-        let (c, s) = self.heading_cos_sin;
-        let bearing = map::fast_atan2(-s * rel.x + c * rel.y, c * rel.x + s * rel.y);
+        let rel = self
+            .cast
+            .rot
+            .inverse_transform_vector(&(world - self.origin));
+        let bearing = map::fast_atan2(rel.y, rel.x);
         // The nearest ray (rounded by truncation of a non-negative value).
         let index = fan.index(bearing) + 0.5;
         if !(0.0..fan.rays as f64).contains(&index) {
