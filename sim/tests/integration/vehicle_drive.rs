@@ -27,6 +27,8 @@ struct Drive {
     /// Distance from the end of the track when finished, m.
     end_error_m: f64,
     time_s: f64,
+    /// The true yaw rate at every step after the calibration phase, rad/s.
+    yaw_rates: Vec<f64>,
 }
 
 fn drive(s: &Scenario) -> Drive {
@@ -35,6 +37,7 @@ fn drive(s: &Scenario) -> Drive {
     let limit_s = s.calibration_s + total / s.speed_mps() * 1.5 + 10.0;
     let (mut sum_sq, mut n) = (0.0, 0u64);
     let (mut cruise_sum, mut cruise_n) = (0.0, 0u64);
+    let mut yaw_rates = Vec::new();
     while !sim.finished() && (sim.time_us() as f64) * 1e-6 < limit_s {
         sim.step(None);
         let t = sim.time_us() as f64 * 1e-6;
@@ -42,6 +45,7 @@ fn drive(s: &Scenario) -> Drive {
             let e = sim.cross_track_error_m();
             sum_sq += e * e;
             n += 1;
+            yaw_rates.push(sim.truth().yaw_rate_radps);
         }
         let p = sim.progress_m();
         if p > 0.25 * total && p < 0.75 * total {
@@ -62,6 +66,7 @@ fn drive(s: &Scenario) -> Drive {
         xte_rms_m: (sum_sq / n.max(1) as f64).sqrt(),
         end_error_m: (sim.truth().position_m - end).norm(),
         time_s: sim.time_us() as f64 * 1e-6,
+        yaw_rates,
     }
 }
 
@@ -213,20 +218,6 @@ fn wobble_radps(rates: &[f64], hz: f64) -> f64 {
     (deviations.iter().map(|d| d * d).sum::<f64>() / deviations.len() as f64).sqrt()
 }
 
-/// The true yaw rate at every step of the drive of `s` after calibration, rad/s, and whether
-/// the drive finished.
-fn yaw_rates(s: &Scenario) -> (Vec<f64>, bool) {
-    let mut sim = VehicleSim::new(s).unwrap();
-    let mut rates = Vec::new();
-    while !sim.finished() && sim.time_us() < 60_000_000 {
-        sim.step(None);
-        if sim.time_us() as f64 * 1e-6 > s.calibration_s {
-            rates.push(sim.truth().yaw_rate_radps);
-        }
-    }
-    (rates, sim.finished())
-}
-
 #[test]
 fn the_wobble_measure_sees_a_25_hz_oscillation_in_full() {
     // 0.1 rad/s at 25 Hz on a slow turn: the 40 ms mean cancels the sine, leaving its RMS
@@ -235,8 +226,7 @@ fn the_wobble_measure_sees_a_25_hz_oscillation_in_full() {
     let rates: Vec<f64> = (0..10_000)
         .map(|k| {
             let t = k as f64 / hz;
-            0.5 * (std::f64::consts::TAU * 0.5 * t).sin()
-                + 0.1 * (std::f64::consts::TAU * 25.0 * t).sin()
+            0.5 * (TAU * 0.5 * t).sin() + 0.1 * (TAU * 25.0 * t).sin()
         })
         .collect();
     let w = wobble_radps(&rates, hz);
@@ -254,11 +244,10 @@ fn the_race_track_is_driven_without_yaw_wobble_at_any_physics_rate() {
     let mut s = scenario("e1-race-high");
     for hz in [250.0, 500.0, 1000.0] {
         s.physics_hz = hz;
-        let (rates, finished) = yaw_rates(&s);
-        assert!(finished, "did not finish at {hz} Hz");
-        let wobble = wobble_radps(&rates, hz);
-        assert!(wobble < 0.01, "yaw wobble {wobble} rad/s at {hz} Hz");
         let d = drive(&s);
+        assert!(d.finished, "did not finish at {hz} Hz");
+        let wobble = wobble_radps(&d.yaw_rates, hz);
+        assert!(wobble < 0.01, "yaw wobble {wobble} rad/s at {hz} Hz");
         assert_eq!(d.collisions, 0, "at {hz} Hz");
         assert!(d.xte_rms_m < 0.05, "xte rms {} at {hz} Hz", d.xte_rms_m);
     }
