@@ -5,27 +5,12 @@
     reason = "tests fail loudly on unexpected errors"
 )]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn feel(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_feel"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("feel runs")
-}
+use std::path::Path;
+use std::process::Command;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("feel-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+use common::{feel, temp_dir, text, without_wall_time};
 
 /// Runs a scenario with every output on; returns (stdout, json, trace) texts.
 fn run_with_outputs(dir: &Path, scenario: &str, seed: &str) -> (String, String, String) {
@@ -51,18 +36,6 @@ fn run_with_outputs(dir: &Path, scenario: &str, seed: &str) -> (String, String, 
         std::fs::read_to_string(json).unwrap(),
         std::fs::read_to_string(trace).unwrap(),
     )
-}
-
-/// The JSON summary with its wall-clock fields (the only ones allowed to differ) removed.
-fn without_wall_time(json: &str) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
-    let obj = v.as_object_mut().unwrap();
-    obj.remove("wall_time_s");
-    obj.remove("realtime_factor");
-    for e in obj["estimators"].as_array_mut().unwrap() {
-        e.as_object_mut().unwrap().remove("step_ns");
-    }
-    v
 }
 
 #[test]

@@ -1,0 +1,45 @@
+//! Helpers the end-to-end test binaries share: running `feel`, scratch folders, and the JSON
+//! summary without its wall-clock fields.
+#![allow(
+    dead_code,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    reason = "each test binary uses its own subset; tests fail loudly on unexpected errors"
+)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Runs the `feel` binary of this build in the repository root.
+pub fn feel(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_feel"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("feel runs")
+}
+
+/// A fresh, empty scratch folder for the test `name`.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("feel-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Lossy UTF-8 text of a process's output.
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The JSON summary with its wall-clock fields (the only ones allowed to differ) removed.
+pub fn without_wall_time(json: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+    let obj = v.as_object_mut().unwrap();
+    obj.remove("wall_time_s");
+    obj.remove("realtime_factor");
+    for e in obj["estimators"].as_array_mut().unwrap() {
+        e.as_object_mut().unwrap().remove("step_ns");
+    }
+    v
+}
