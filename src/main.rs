@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use feel_sim::batch::{self, BatchOptions, Shard};
-use feel_sim::output::{AtomicFile, SamplesWriter, TraceWriter};
-use feel_sim::runner::{self, Observer};
+use feel_sim::io::output::{AtomicFile, SamplesWriter, TraceWriter};
+use feel_sim::run::{self, Observer};
+use feel_sim::study::batch::{self, BatchOptions, Shard};
 
 /// FEEL simulator: energy-aware indoor-vehicle localization (IMU + UWB + radar, EKF, ASA).
 ///
@@ -73,7 +73,7 @@ enum Command {
         #[arg(long, value_name = "DIR", default_value = "out/paper")]
         out: PathBuf,
         /// Runs per scenario.
-        #[arg(long, default_value_t = feel_sim::paper::DEFAULT_SEEDS)]
+        #[arg(long, default_value_t = feel_sim::study::paper::DEFAULT_SEEDS)]
         seeds: u32,
         /// Worker threads (0: one per core).
         #[arg(long, default_value_t = 0)]
@@ -244,7 +244,7 @@ fn run_loaded(scenario: &feel_sim::Scenario, args: &RunArgs) -> anyhow::Result<E
     for r in &mut recordings {
         observers.push(r.as_mut());
     }
-    let outcome = runner::run(scenario, &mut observers)?;
+    let outcome = run::run(scenario, &mut observers)?;
     print!("{}", outcome.summary.table());
     if let Some(path) = &args.json {
         let mut json = serde_json::to_string_pretty(&outcome.summary)?;
@@ -289,7 +289,7 @@ fn run_batch(args: &BatchArgs) -> ExitCode {
                 .ok_or_else(|| format!("scenario {} not loaded", job.scenario_name))?;
             let mut scenario = template.clone();
             scenario.seed = job.seed;
-            runner::run(&scenario, &mut [])
+            run::run(&scenario, &mut [])
                 .map(|o| o.summary)
                 .map_err(|e| e.to_string())
         })
@@ -344,7 +344,7 @@ fn bench(path: &Path, repeats: usize) -> ExitCode {
     if cfg!(debug_assertions) {
         eprintln!("note: a debug build; measure with `cargo run --release -- bench`");
     }
-    let report = match feel_sim::bench::bench(&scenario, repeats) {
+    let report = match feel_sim::study::bench::bench(&scenario, repeats) {
         Ok(r) => r,
         Err(err) => {
             eprintln!("error: {err}");
@@ -396,14 +396,16 @@ fn bench(path: &Path, repeats: usize) -> ExitCode {
 }
 
 fn sweep(file: &Path, characterize: bool, out: &Path, threads: usize) -> ExitCode {
-    use feel_sim::sweep;
+    use feel_sim::study::sweep;
     let result = if characterize {
         sweep::load_characterize(file)
-            .and_then(|spec| sweep::characterize(&spec, out, threads, feel_sim::paper::simulate))
+            .and_then(|spec| {
+                sweep::characterize(&spec, out, threads, feel_sim::study::paper::simulate)
+            })
             .map(|c| c.text())
     } else {
         sweep::load_sweep(file).and_then(|spec| {
-            sweep::run_sweep(&spec, out, threads, feel_sim::paper::simulate)
+            sweep::run_sweep(&spec, out, threads, feel_sim::study::paper::simulate)
                 .map(|report| sweep::report_text(&spec, &report))
         })
     };
@@ -411,13 +413,13 @@ fn sweep(file: &Path, characterize: bool, out: &Path, threads: usize) -> ExitCod
 }
 
 fn paper(out: &Path, seeds: u32, threads: usize, scenarios: &Path) -> ExitCode {
-    let result = feel_sim::paper::paper(
+    let result = feel_sim::study::paper::paper(
         out,
         seeds,
         threads,
         scenarios,
-        feel_sim::paper::simulate,
-        feel_sim::paper::simulate_traced,
+        feel_sim::study::paper::simulate,
+        feel_sim::study::paper::simulate_traced,
     )
     .map(|report| {
         let t = &report.table;
@@ -438,8 +440,11 @@ fn paper(out: &Path, seeds: u32, threads: usize, scenarios: &Path) -> ExitCode {
 
 /// Prints a sweep's or the paper's text, or its error: exit 2 for bad input, 1 for a run
 /// that failed.
-fn report_sweep(result: Result<String, feel_sim::sweep::SweepError>, out: &Path) -> ExitCode {
-    use feel_sim::sweep::SweepError;
+fn report_sweep(
+    result: Result<String, feel_sim::study::sweep::SweepError>,
+    out: &Path,
+) -> ExitCode {
+    use feel_sim::study::sweep::SweepError;
     match result {
         Ok(text) => {
             println!("{text}");
@@ -460,8 +465,8 @@ fn report_sweep(result: Result<String, feel_sim::sweep::SweepError>, out: &Path)
 /// The Rerun recordings `--rrd`, `--spawn` and `--connect` ask for.
 #[cfg(feature = "rerun")]
 fn recorders(args: &RunArgs) -> anyhow::Result<Vec<Box<dyn Observer>>> {
-    use feel_sim::record::Recorder;
-    use feel_sim::recording::RecordingObserver;
+    use feel_sim::io::record::Recorder;
+    use feel_sim::io::recording::RecordingObserver;
     let mut out: Vec<Box<dyn Observer>> = Vec::new();
     if let Some(path) = &args.rrd {
         out.push(Box::new(RecordingObserver::new(Recorder::save(path)?)));

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use feel_sim::RunSummary;
-use feel_sim::batch::{Job, Progress};
+use feel_sim::study::batch::{Job, Progress};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
 /// Wall-clock time between two plain progress lines.

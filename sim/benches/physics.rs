@@ -12,7 +12,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use feel_sim::bench::{bare_step, bare_world, recorded_lap};
+use feel_sim::study::bench::{bare_step, bare_world, recorded_lap};
 use feel_sim::{Scenario, VehicleSim, load_scenario};
 
 fn e2_race() -> Scenario {
@@ -28,10 +28,10 @@ fn physics(c: &mut Criterion) {
     let lap = recorded_lap(&s).unwrap_or_else(|e| panic!("{e}"));
     let mut group = c.benchmark_group("e2_1ms_step");
     group.bench_function("vehicle_and_controller", |b| {
-        let mut sim = VehicleSim::new(&s).unwrap_or_else(|e| panic!("{e}"));
+        let mut sim = VehicleSim::new(&s.drive()).unwrap_or_else(|e| panic!("{e}"));
         b.iter(|| {
             if sim.finished() {
-                sim = VehicleSim::new(&s).unwrap_or_else(|e| panic!("{e}"));
+                sim = VehicleSim::new(&s.drive()).unwrap_or_else(|e| panic!("{e}"));
             }
             sim.step(None);
             black_box(sim.time_us())

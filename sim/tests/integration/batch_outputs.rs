@@ -9,12 +9,12 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use feel_sim::batch::{
+use feel_sim::run::summary::{
+    EnergySummary, EstimatorSummary, LatencySummary, RunSummary, SampleCounts,
+};
+use feel_sim::study::batch::{
     BatchError, BatchOptions, Job, NoProgress, Progress, Shard, job_seed, merge, plan_jobs,
     run_batch,
-};
-use feel_sim::summary::{
-    EnergySummary, EstimatorSummary, LatencySummary, RunSummary, SampleCounts,
 };
 
 /// A fresh, empty directory for one test.

@@ -10,6 +10,7 @@ mod paper_real;
 mod paper_report;
 mod record_rrd_verify;
 mod run_faults;
+mod run_fusion_stage;
 mod run_scenarios;
 mod sweep_characterize;
 mod sweep_grid;

@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use crate::sweep_support::{scenarios_dir, scratch};
-use feel_sim::paper::{paper, simulate, simulate_traced};
+use feel_sim::study::paper::{paper, simulate, simulate_traced};
 
 #[test]
 #[ignore = "runs the real simulator: minutes in a debug build"]

@@ -6,7 +6,7 @@
 use std::fs;
 
 use crate::sweep_support::{assert_png, fake_run, fake_trace, scenarios_dir, scratch};
-use feel_sim::paper::paper;
+use feel_sim::study::paper::paper;
 
 #[test]
 fn paper_writes_the_report_and_every_figure() {
@@ -45,7 +45,9 @@ fn paper_writes_the_report_and_every_figure() {
     // Table I from the stand-in: best FEEL RMSE at 4 km/h is the cluttered world's (×0.9).
     let best = 0.9 * crate::sweep_support::rmse_at(10.0, 130.0);
     let offsets: f64 = (0..2)
-        .map(|k| crate::sweep_support::noise(feel_sim::batch::job_seed("e2-straight-high", k)))
+        .map(|k| {
+            crate::sweep_support::noise(feel_sim::study::batch::job_seed("e2-straight-high", k))
+        })
         .sum::<f64>()
         / 2.0;
     assert!(report.table.max_accuracy_m <= best + offsets + 1e-9);

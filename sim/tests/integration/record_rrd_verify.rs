@@ -1,4 +1,4 @@
-//! Recordings made by `feel_sim::record` are valid for the Rerun viewer they are written for
+//! Recordings made by `feel_sim::io::record` are valid for the Rerun viewer they are written for
 //! (`rerun rrd verify`, from `python3 -m pip install rerun-sdk==0.36.3`) and a 60 s run at the
 //! maximum sensor rates stays within the 50 MB budget of issue 5.
 //!
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use feel_sensors::{Circle, GroundTruth, Material, Polygon, Scene, Segment};
-use feel_sim::record::{RadarPointView, RangeView, Recorder, VIEWER_INSTALL};
+use feel_sim::io::record::{RadarPointView, RangeView, Recorder, VIEWER_INSTALL};
 use nalgebra::{Matrix2, Point2, Vector2};
 
 const ROOM_M: (f64, f64) = (12.0, 8.0);

@@ -8,7 +8,7 @@ use feel_fusion::{ImuSample, TimeUs};
 use feel_sensors::GroundTruth;
 use feel_sensors::radar::RadarFrame;
 use feel_sensors::uwb::UwbMeasurement;
-use feel_sim::runner::{ObserveError, Observer, run};
+use feel_sim::run::{ObserveError, Observer, run};
 use feel_sim::{Fault, RunSummary, Scenario, load_scenario};
 
 fn base() -> Scenario {

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use feel_sim::runner::{ObserveError, Observer, TickView, run};
+use feel_sim::run::{ObserveError, Observer, TickView, run};
 use feel_sim::{Scenario, load_scenario};
 use nalgebra::Point2;
 

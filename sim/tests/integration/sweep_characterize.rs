@@ -10,8 +10,8 @@ use crate::sweep_support::{
 };
 use feel_sensors::power::PowerModel;
 use feel_sim::load_scenario;
-use feel_sim::sweep::characterize::{PAPER_RADAR_HZ, PAPER_TOLERANCE_M, PAPER_UWB_HZ};
-use feel_sim::sweep::{CharacterizeSpec, characterize, load_characterize, threshold_rate};
+use feel_sim::study::sweep::characterize::{PAPER_RADAR_HZ, PAPER_TOLERANCE_M, PAPER_UWB_HZ};
+use feel_sim::study::sweep::{CharacterizeSpec, characterize, load_characterize, threshold_rate};
 
 /// The closed-form threshold of RMSE(f) = a + b e^(−f/τ) against f_max: the curve is within
 /// `tol` of RMSE(f_max) for f > f* = −τ ln(tol/b + e^(−f_max/τ)); γ is the lowest listed
@@ -134,7 +134,7 @@ fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
     // 12.706 cm. Within 1 cm would take 2·12.706² = 322.9 → 323 runs per rate.
     let dir = scratch("unresolved");
     let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
-    let first = feel_sim::batch::job_seed(&scenario.name, 0);
+    let first = feel_sim::study::batch::job_seed(&scenario.name, 0);
     let spec = CharacterizeSpec::paper("noisy", vec![scenario], 2);
     let c = characterize(&spec, &dir, 1, |s| {
         let mut r = fake_run(s);

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use crate::sweep_support::{assert_png, column, fake_run, read_csv, scenarios_dir, scratch};
-use feel_sim::batch::job_seed;
 use feel_sim::load_scenario;
-use feel_sim::sweep::{Setting, SweepError, load_sweep, pareto_front, recommend, run_sweep};
+use feel_sim::study::batch::job_seed;
+use feel_sim::study::sweep::{Setting, SweepError, load_sweep, pareto_front, recommend, run_sweep};
 use proptest::prelude::*;
 
 /// Brute force: i is non-dominated iff no j is ≤ in both and < in one.
@@ -269,17 +269,18 @@ fn committed_sweep_files_load() {
     let spec = load_sweep(&scenarios_dir().join("sweeps/asa-thresholds.ron")).unwrap();
     assert_eq!(spec.points.len(), 3 * 3 * 2 * 3 + 4);
     assert_eq!(spec.budget_rmse_m, 0.12);
-    let c =
-        feel_sim::sweep::load_characterize(&scenarios_dir().join("sweeps/fig5-characterize.ron"))
-            .unwrap();
+    let c = feel_sim::study::sweep::load_characterize(
+        &scenarios_dir().join("sweeps/fig5-characterize.ron"),
+    )
+    .unwrap();
     assert_eq!(c.scenarios[0].name, "e2-race-high");
     assert_eq!(
         c.uwb_hz,
-        feel_sim::sweep::characterize::PAPER_UWB_HZ.to_vec()
+        feel_sim::study::sweep::characterize::PAPER_UWB_HZ.to_vec()
     );
     assert_eq!(
         c.radar_hz,
-        feel_sim::sweep::characterize::PAPER_RADAR_HZ.to_vec()
+        feel_sim::study::sweep::characterize::PAPER_RADAR_HZ.to_vec()
     );
 }
 

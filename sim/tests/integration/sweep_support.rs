@@ -11,11 +11,11 @@ use std::path::{Path, PathBuf};
 
 use feel_sensors::power::PowerModel;
 use feel_sim::Scenario;
-use feel_sim::paper::TracePoint;
-use feel_sim::summary::{
+use feel_sim::run::summary::{
     EnergySummary, EstimatorSummary, LatencySummary, RunSummary, SampleCounts,
 };
-use feel_sim::track::Piece;
+use feel_sim::study::paper::TracePoint;
+use feel_sim::vehicle::track::Piece;
 
 /// RMSE floor of the fake, m.
 pub const A_M: f64 = 0.05;

@@ -16,10 +16,10 @@ use rapier2d::prelude::{
     SoftBodySet, SoftBodyTearEvent, Vector,
 };
 
-use crate::controller::wrap_angle;
+use super::params::VehicleParams;
+use crate::angle::wrap_angle;
 use crate::error::SimError;
-use crate::vehicle::VehicleParams;
-use crate::world::{World, to_glam};
+use crate::site::world::{World, to_glam};
 
 /// Counts contacts that start between the vehicle and anything else.
 #[derive(Debug, Default)]

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
+use super::{load_scenario, scenario_summary};
 use crate::error::{LoadError, first_identifier, read_text};
-use crate::scenario::{load_scenario, scenario_summary};
-use crate::world::{load_world, world_summary};
+use crate::site::world::{load_world, world_summary};
 
 /// Validates a world or scenario file (told apart by the `World(` or `Scenario(` it starts
 /// with) and returns a short human-readable summary of it, or the first error.

@@ -19,12 +19,12 @@ use feel_fusion::{AsaParams, RateParams};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::batch::job_seed;
-use crate::batch::stats::Stats;
 use crate::error::{LoadError, parse_ron, read_text};
-use crate::plot::{self, Guide, Mark, Panel, PlotError, Series};
-use crate::scenario::{RADAR_MAX_HZ, UWB_MAX_HZ};
-use crate::{RunSummary, Scenario, SensorSettings, load_scenario};
+use crate::run::summary::RunSummary;
+use crate::scenario::{RADAR_MAX_HZ, Scenario, SensorSettings, UWB_MAX_HZ, load_scenario};
+use crate::study::batch::job_seed;
+use crate::study::batch::stats::Stats;
+use crate::study::plot::{self, Guide, Mark, Panel, PlotError, Series};
 
 pub use characterize::{
     Characterization, CharacterizeSpec, CurvePoint, characterize, load_characterize, threshold_rate,
@@ -423,7 +423,9 @@ pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
         ));
     }
     Ok(SweepSpec {
-        name: file.name.unwrap_or_else(|| crate::world::file_stem(path)),
+        name: file
+            .name
+            .unwrap_or_else(|| crate::site::world::file_stem(path)),
         path: path.to_path_buf(),
         scenarios,
         seeds,

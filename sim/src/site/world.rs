@@ -7,8 +7,8 @@ use feel_sensors::{Circle, Material, Polygon, Scene, Segment};
 use nalgebra::{Point2, Rotation2, Vector2};
 use rapier2d::prelude::{Pose, SharedShape, Vector};
 
+use super::spec::{MaterialSpec, ShapeSpec, WorldSpec};
 use crate::error::{LoadError, SimError, finite, invalid, parse_ron, positive, read_text};
-use crate::spec::{MaterialSpec, ShapeSpec, WorldSpec};
 
 /// Thickness of the outer walls in the physics, m. They lie outside the room, so only their
 /// inner faces matter; thick enough that nothing tunnels through them.

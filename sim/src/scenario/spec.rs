@@ -1,84 +1,10 @@
-//! Raw file formats: what RON parses into before validation (docs/formats.md, DESIGN.md
-//! "Public interfaces"). Unknown fields are errors; defaults are filled in here, ranges are
-//! checked by [`crate::world`] and [`crate::scenario`].
+//! The scenario file's raw format: what RON parses `scenarios/*.ron` into before validation
+//! (docs/formats.md, DESIGN.md "Public interfaces"). Unknown fields are errors; defaults are
+//! filled in here, ranges are checked by [`super`].
 
 use serde::Deserialize;
 
-/// A point or a size, metres.
-pub type Xy = (f64, f64);
-
-/// `World(...)`: a room with obstacles and UWB anchors.
-#[derive(Debug, Deserialize)]
-#[serde(rename = "World", deny_unknown_fields)]
-pub struct WorldSpec {
-    /// Short name; default: the file name without `.ron`.
-    #[serde(default)]
-    pub name: Option<String>,
-    /// One line about the world.
-    #[serde(default)]
-    pub description: String,
-    /// Inner size of the room (width, height), m.
-    pub size: Xy,
-    /// Obstacles inside the room.
-    #[serde(default)]
-    pub obstacles: Vec<ObstacleSpec>,
-    /// UWB anchor positions, m.
-    pub anchors: Vec<Xy>,
-}
-
-/// One obstacle.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObstacleSpec {
-    /// Outline.
-    pub shape: ShapeSpec,
-    /// Reference point in the world: centre of a box or circle, origin of a polygon's
-    /// points, first end of a wall; m.
-    pub at: Xy,
-    /// Rotation about `at`, degrees counter-clockwise (ignored for walls).
-    #[serde(default)]
-    pub angle_deg: f64,
-    /// What the obstacle is made of.
-    pub material: MaterialSpec,
-}
-
-/// Obstacle outlines.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum ShapeSpec {
-    /// A rectangle of `size` (width along x, height along y), m, centred on `at`.
-    Box {
-        /// Width and height, m.
-        size: Xy,
-    },
-    /// A disc centred on `at`.
-    Circle {
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A convex polygon, points relative to `at`, m.
-    Polygon {
-        /// Vertices, m.
-        points: Vec<Xy>,
-    },
-    /// A thin wall from `at` to `to` (world coordinates), m.
-    Wall {
-        /// Second end, m.
-        to: Xy,
-    },
-}
-
-/// Material names in files.
-#[derive(Clone, Copy, Debug, Deserialize)]
-#[allow(missing_docs)]
-pub enum MaterialSpec {
-    Concrete,
-    Drywall,
-    Wood,
-    Metal,
-    Glass,
-    Plant,
-}
+use crate::site::spec::Xy;
 
 /// `Scenario(...)`: a world, a track and how to drive and sense it.
 #[derive(Debug, Deserialize)]
@@ -120,7 +46,7 @@ pub struct ScenarioSpec {
     pub physics_hz: f64,
     /// Who steps the vehicle's body (default `ContactAware`).
     #[serde(default)]
-    pub physics_stepping: crate::physics::Stepping,
+    pub physics_stepping: crate::vehicle::physics::Stepping,
     /// Standstill before driving, s (default 1).
     #[serde(default = "default_calibration_s")]
     pub calibration_s: f64,

@@ -7,20 +7,21 @@
 //! `fig6.png`, `matrix.csv` (per scenario × estimator), `characterize.csv`, `asa.ron`,
 //! `fig6_trace.csv`. Every file is a function of the runs only (no wall-clock value), so the
 //! same inputs give the same bytes. Run k of a scenario has the seed `feel batch` gives it,
-//! [`crate::batch::job_seed`]`(name, k)`.
+//! [`super::batch::job_seed`]`(name, k)`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::batch::stats::Stats;
-use crate::plot::{self, Bar, BarChart, BarSeries, Guide, Mark, Note, Panel, Series};
-use crate::runner::{self, ObserveError, Observer, TickView};
-use crate::sweep::{
+use super::batch::stats::Stats;
+use super::plot::{self, Bar, BarChart, BarSeries, Guide, Mark, Note, Panel, Series};
+use super::sweep::{
     Characterization, CharacterizeSpec, Job, Setting, SweepError, characterize, run_jobs, variant,
     write_file,
 };
-use crate::track::Piece;
-use crate::{RunSummary, Scenario, load_scenario};
+use crate::run::summary::RunSummary;
+use crate::run::{self, ObserveError, Observer, TickView};
+use crate::scenario::{Scenario, load_scenario};
+use crate::vehicle::track::Piece;
 
 /// Seeds per scenario when the user gives none. Per seed the reproduction runs 10 matrix
 /// scenarios, 23 Fig. 5 rate settings of e2-race-high, and 2 + 1 runs of the ASA demo
@@ -76,7 +77,7 @@ impl Observer for TraceCollector {
 
 /// The simulator as the `run` closure of [`paper`], the sweeps and batches take.
 pub fn simulate(scenario: &Scenario) -> Result<RunSummary, String> {
-    runner::run(scenario, &mut [])
+    run::run(scenario, &mut [])
         .map(|o| o.summary)
         .map_err(|e| e.to_string())
 }
@@ -84,7 +85,7 @@ pub fn simulate(scenario: &Scenario) -> Result<RunSummary, String> {
 /// The simulator with its time series, as the `trace` closure of [`paper`] takes.
 pub fn simulate_traced(scenario: &Scenario) -> Result<(RunSummary, Vec<TracePoint>), String> {
     let mut trace = TraceCollector::default();
-    let outcome = runner::run(scenario, &mut [&mut trace]).map_err(|e| e.to_string())?;
+    let outcome = run::run(scenario, &mut [&mut trace]).map_err(|e| e.to_string())?;
     Ok((outcome.summary, trace.0))
 }
 

@@ -17,7 +17,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::prelude::*;
 
 /// The embedded font (DejaVu Sans subset, 60 KB).
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-subset.ttf");
 
 /// The font family name plotters' default text styles ask for.
 const FAMILY: &str = "sans-serif";

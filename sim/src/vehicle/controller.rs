@@ -1,14 +1,13 @@
 //! The vehicle's controller: a speed profile and a path tracker that give the body's speed and
 //! yaw rate, and one PI speed loop per driven wheel that gives the motor voltages.
 
-use std::f64::consts::PI;
-
 use nalgebra::Point2;
 
-use crate::track::TrackGeometry;
+use super::track::TrackGeometry;
+use crate::angle::wrap_angle;
 
 /// Controller gains and limits. `Default` values are design choices for the AIV model of
-/// [`crate::vehicle::VehicleParams`], each with its reason.
+/// [`super::params::VehicleParams`], each with its reason.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerParams {
     /// Settling length ℓ of the path tracker, m: lateral and heading errors decay over about
@@ -68,12 +67,6 @@ pub struct PathTracker {
     total_m: f64,
     progress_m: f64,
     speed_cmd_mps: f64,
-}
-
-/// Angle wrapped into (−π, π].
-pub(crate) fn wrap_angle(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if w <= -PI { w + 2.0 * PI } else { w }
 }
 
 impl PathTracker {

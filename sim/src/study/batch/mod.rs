@@ -27,7 +27,7 @@ use std::str::FromStr;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::RunSummary;
+use crate::run::summary::RunSummary;
 use store::{FORMAT_VERSION, JobRecord, PlanFile};
 
 /// One run of a batch: a scenario with one of its seeds.

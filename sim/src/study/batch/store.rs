@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{BatchError, JobId, Shard};
-use crate::RunSummary;
+use crate::run::summary::RunSummary;
 
 /// Version of the job and plan file formats; a file of another version is rejected.
 pub(super) const FORMAT_VERSION: u32 = 1;

@@ -23,11 +23,11 @@ use serde::Deserialize;
 use super::{
     Checker, Job, Setting, SweepError, asa_ron, primary_rmse, run_jobs, variant, write_file,
 };
-use crate::batch::stats::Stats;
 use crate::error::{parse_ron, read_text};
-use crate::plot::{self, Guide, Mark, Panel, Series};
-use crate::scenario::{RADAR_MAX_HZ, UWB_MAX_HZ};
-use crate::{RunSummary, Scenario};
+use crate::run::summary::RunSummary;
+use crate::scenario::{RADAR_MAX_HZ, Scenario, UWB_MAX_HZ};
+use crate::study::batch::stats::Stats;
+use crate::study::plot::{self, Guide, Mark, Panel, Series};
 
 /// UWB rates of the paper's Fig. 5, Hz: 1 to 10 Hz in 1 Hz steps (§III-C: f_u ∈ [1, 10] Hz).
 pub const PAPER_UWB_HZ: [f64; 10] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0];
@@ -136,7 +136,9 @@ pub fn load_characterize(path: &Path) -> Result<CharacterizeSpec, SweepError> {
         return Err(check.invalid("tolerance_m", file.tolerance_m, "allowed: a number > 0, m"));
     }
     Ok(CharacterizeSpec {
-        name: file.name.unwrap_or_else(|| crate::world::file_stem(path)),
+        name: file
+            .name
+            .unwrap_or_else(|| crate::site::world::file_stem(path)),
         scenarios,
         seeds,
         uwb_hz,

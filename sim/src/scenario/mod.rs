@@ -1,5 +1,12 @@
 //! Scenarios: a world, a track, the speed, the estimators, ASA, sensor rates and faults
 //! (docs/formats.md "Scenario file"), loaded from RON and validated.
+//!
+//! Owns: [`spec`] (what RON parses a scenario file into), the validated [`Scenario`], and
+//! [`check`] (`feel check`). May use: `site` (the world it names), `vehicle` (track,
+//! footprint, stepping), `error`. Knows nothing of runs.
+
+pub mod check;
+pub mod spec;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -10,13 +17,12 @@ use rapier2d::parry::query::intersection_test;
 use rapier2d::prelude::{Pose, SharedShape};
 
 use crate::error::{LoadError, finite, invalid, parse_ron, positive, read_text};
-use crate::physics::Stepping;
-use crate::spec::{
-    AsaSpec, ControlSpec, EstimatorSpec, FaultSpec, RateSpec, ScenarioSpec, TrackSpec, Xy,
-};
-use crate::track::{Piece, Track, TrackGeometry};
-use crate::vehicle::VehicleParams;
-use crate::world::{World, file_stem, load_world, to_glam};
+use crate::site::spec::Xy;
+use crate::site::world::{World, file_stem, load_world, to_glam};
+use crate::vehicle::physics::Stepping;
+use crate::vehicle::track::{Piece, Track, TrackGeometry};
+use crate::vehicle::{Drive, VehicleParams};
+use spec::{AsaSpec, ControlSpec, EstimatorSpec, FaultSpec, RateSpec, ScenarioSpec, TrackSpec};
 
 /// Highest speed of the AIV, km/h (paper §IV-A: "high" speed profile, the vehicle maximum).
 pub const MAX_SPEED_KMH: f64 = 4.0;
@@ -169,6 +175,19 @@ impl Scenario {
     /// Cruise speed, m/s.
     pub fn speed_mps(&self) -> f64 {
         self.speed_kmh / 3.6
+    }
+
+    /// What the vehicle drives: this scenario's world, track, laps, speed and physics.
+    pub fn drive(&self) -> Drive<'_> {
+        Drive {
+            world: &self.world,
+            track: &self.track,
+            laps: self.laps,
+            speed_mps: self.speed_mps(),
+            physics_hz: self.physics_hz,
+            stepping: self.physics_stepping,
+            calibration_s: self.calibration_s,
+        }
     }
 }
 

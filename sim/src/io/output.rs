@@ -10,7 +10,7 @@ use feel_sensors::GroundTruth;
 use feel_sensors::radar::RadarFrame;
 use feel_sensors::uwb::UwbMeasurement;
 
-use crate::runner::{ObserveError, Observer, TickView};
+use crate::run::{ObserveError, Observer, TickView};
 
 /// A file written beside its destination under a temporary name and renamed into place on
 /// [`AtomicFile::commit`], so a reader (or a crash) never sees half a file. Dropped without a

@@ -7,8 +7,8 @@ use feel_sensors::uwb::UwbMeasurement;
 use feel_sensors::{GroundTruth, Scene};
 use nalgebra::Point2;
 
-use crate::record::{RadarPointView, RangeView, RecordError, Recorder};
-use crate::runner::{ObserveError, Observer, TickView};
+use super::record::{RadarPointView, RangeView, RecordError, Recorder};
+use crate::run::{ObserveError, Observer, TickView};
 use crate::scenario::Scenario;
 use crate::vehicle::VehicleParams;
 

@@ -8,16 +8,16 @@ use std::time::Instant;
 use rapier2d::prelude::{RigidBody, RigidBodyHandle, Vector};
 
 use crate::error::SimError;
-use crate::physics::{PhysicsWorld, Stepping};
-use crate::runner::{self, Profile, RunError};
+use crate::run::summary::RunSummary;
+use crate::run::{self, Profile, RunError};
 use crate::scenario::Scenario;
-use crate::summary::RunSummary;
+use crate::vehicle::physics::{PhysicsWorld, Stepping};
 use crate::vehicle::{VehicleParams, VehicleSim};
 
 /// The velocities of the vehicle's centre of mass (m/s, as rapier takes them) and its yaw rate
 /// (rad/s) at every physics step of the scenario's track.
 pub fn recorded_lap(scenario: &Scenario) -> Result<Vec<(Vector, f32)>, SimError> {
-    let mut sim = VehicleSim::new(scenario)?;
+    let mut sim = VehicleSim::new(&scenario.drive())?;
     let offset = VehicleParams::default().chassis_offset_m;
     let mut out = Vec::new();
     while !sim.finished() {
@@ -74,10 +74,10 @@ pub struct BenchReport {
 /// Median real-time factor of `repeats` (at least one) runs of `scenario` without observers,
 /// and the first run's summary.
 fn median_factor(scenario: &Scenario, repeats: usize) -> Result<(f64, RunSummary), RunError> {
-    let first = runner::run(scenario, &mut [])?.summary;
+    let first = run::run(scenario, &mut [])?.summary;
     let mut factors = vec![first.realtime_factor];
     for _ in 1..repeats {
-        factors.push(runner::run(scenario, &mut [])?.summary.realtime_factor);
+        factors.push(run::run(scenario, &mut [])?.summary.realtime_factor);
     }
     factors.sort_by(f64::total_cmp);
     Ok((factors[factors.len() / 2], first))
@@ -89,7 +89,7 @@ fn median_factor(scenario: &Scenario, repeats: usize) -> Result<(f64, RunSummary
 pub fn bench(scenario: &Scenario, repeats: usize) -> Result<BenchReport, RunError> {
     let (realtime_factor, summary) = median_factor(scenario, repeats)?;
     let mut profile = Profile::default();
-    runner::run_profiled(scenario, &mut [], Some(&mut profile))?;
+    run::run_profiled(scenario, &mut [], Some(&mut profile))?;
     let every_step = Scenario {
         physics_stepping: Stepping::EveryStep,
         ..scenario.clone()

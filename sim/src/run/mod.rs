@@ -1,0 +1,240 @@
+//! The closed loop at a fixed 1 ms tick (DESIGN.md "Data flow"), as three stages:
+//!
+//! ```text
+//! source (simulated world or capture) ──IMU, UWB, radar samples──► fusion (estimators, ASA)
+//!        ▲                                                              │
+//!        └──────────────── rate commands, heading for the radar ───────┘
+//!                  both ──► metrics (error, latency, energy) and observers (files, Rerun)
+//! ```
+//!
+//! [`source`] says what a source yields; [`simulated`] is the simulated world; [`fusion`] holds
+//! the estimators and ASA; [`metrics`] scores the run; [`observer`] is what trace, samples and
+//! recordings see. Time is the tick counter, never the wall clock (which is read only to
+//! report the run's own speed). Every random draw comes from the scenario seed, split per
+//! sensor by the sensors themselves, so one sensor's rate does not change another's noise.
+//!
+//! Owns the loop. May use: `scenario`, `site`, `vehicle`, `error`, `angle`.
+
+pub mod fusion;
+pub mod metrics;
+pub mod observer;
+pub mod profile;
+pub mod simulated;
+pub mod source;
+pub mod summary;
+
+use std::time::Instant;
+
+use feel_fusion::{EstimatorConfig, GyroErrors, TimeUs};
+
+use crate::scenario::{ControlSource, RADAR_MAX_HZ, Scenario, UWB_MAX_HZ};
+use fusion::FusionStage;
+use metrics::RunMetrics;
+pub use observer::{EstimateView, ObserveError, Observer, TickView};
+pub use profile::Profile;
+use profile::{Part, Profiler};
+use simulated::{SensorParams, SimulatedSource};
+use source::{Feedback, Source};
+use summary::RunSummary;
+
+/// The IMU rate and the fusion rate, Hz (§III-B: the EKF runs with the IMU at 1 kHz).
+pub const TICK_US: TimeUs = 1000;
+/// Observers' pose/plot rate: every 10th tick (100 Hz).
+const OBSERVE_EVERY_TICKS: u64 = 10;
+/// One in this many fusion steps is timed for the compute-time figure.
+const TIME_EVERY_TICKS: u64 = 8;
+
+/// Why a run could not be carried out (as opposed to a run that completed badly, which is a
+/// [`RunOutcome`] with `failure` set).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A sensor model rejected its parameters.
+    #[error("sensor setup: {0}")]
+    Sensor(#[from] feel_sensors::SensorError),
+    /// The fusion core rejected its parameters.
+    #[error("fusion setup: {0}")]
+    Fusion(String),
+    /// The physics world could not be built.
+    #[error("vehicle setup: {0}")]
+    Vehicle(String),
+    /// An observer (trace, samples, recording) failed to write.
+    #[error("{0}")]
+    Observer(#[from] ObserveError),
+}
+
+/// A completed run: its summary, and why it counts as failed if it does.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// The measured figures.
+    pub summary: RunSummary,
+    /// Set when the run failed (track not completed, unexpected collision).
+    pub failure: Option<String>,
+}
+
+/// Runs `scenario` to the end of its track (or its time limit) with the parts' default
+/// parameters, feeding `observers`.
+pub fn run(
+    scenario: &Scenario,
+    observers: &mut [&mut dyn Observer],
+) -> Result<RunOutcome, RunError> {
+    run_profiled(scenario, observers, None)
+}
+
+/// [`run`], timing each part of the loop into `profile` when given (costs a few per cent).
+pub fn run_profiled(
+    scenario: &Scenario,
+    observers: &mut [&mut dyn Observer],
+    profile: Option<&mut Profile>,
+) -> Result<RunOutcome, RunError> {
+    run_with(scenario, &SensorParams::default(), observers, profile)
+}
+
+/// [`run_profiled`] with the parts built from `params`.
+pub fn run_with(
+    scenario: &Scenario,
+    params: &SensorParams,
+    observers: &mut [&mut dyn Observer],
+    profile: Option<&mut Profile>,
+) -> Result<RunOutcome, RunError> {
+    let wall_start = Instant::now();
+    let calibration_us = (scenario.calibration_s * 1e6).round() as TimeUs;
+    // The heading's error model is the simulated gyro's own datasheet (the ± scale tolerance
+    // read as uniform), so the two cannot drift apart.
+    let config = EstimatorConfig::<f64> {
+        gyro: GyroErrors {
+            scale_sigma: params.imu.scale_tolerance / 3f64.sqrt(),
+            noise_density_radps_rthz: params.imu.gyro_noise_dps_rthz.to_radians(),
+        },
+        ..EstimatorConfig::default()
+    };
+    let fixed_rates_hz = (scenario.sensors.uwb_rate_hz, scenario.sensors.radar_rate_hz);
+    let mut fusion = FusionStage::new(
+        &scenario.estimators,
+        &config,
+        scenario.track.start_pose(),
+        scenario.asa,
+        fixed_rates_hz,
+        calibration_us,
+    )?;
+    let mut source = SimulatedSource::new(scenario, params, scenario.seed, fusion.rates_hz())?;
+    let max_rates_hz = scenario.asa.map_or((UWB_MAX_HZ, RADAR_MAX_HZ), |p| {
+        (p.uwb.max_hz, p.radar.max_hz)
+    });
+    let mut metrics = RunMetrics::new(
+        &scenario.estimators,
+        params.power,
+        max_rates_hz,
+        calibration_us,
+    );
+    let motion_time_s =
+        f64::from(scenario.laps) * scenario.track.length_m() / (scenario.speed_kmh / 3.6);
+    // Generous: twice the nominal driving time plus slack for start and stop.
+    let limit_us = calibration_us + ((2.0 * motion_time_s + 10.0) * 1e6).round() as TimeUs;
+
+    for observer in observers.iter_mut() {
+        observer.start(scenario, source.scene())?;
+    }
+    let steer_by_estimate = scenario.control == ControlSource::Estimate;
+    let mut profiler = Profiler::new(profile);
+    let mut tick: u64 = 0;
+    loop {
+        let t_us = tick * TICK_US;
+        let control_pose = steer_by_estimate.then(|| fusion.primary_pose());
+        let now = source.advance(t_us, control_pose, &mut profiler);
+        metrics.imu_sample();
+        while let Some(uwb) = source.next_uwb(t_us) {
+            fusion.on_uwb(&uwb.sample);
+            metrics.uwb_sample();
+            for observer in observers.iter_mut() {
+                observer.uwb(uwb.arrival_us, &uwb.truth, &uwb.sample)?;
+            }
+        }
+        while let Some(radar) = source.next_radar(t_us) {
+            fusion.on_radar(&radar.sample);
+            metrics.radar_sample();
+            for observer in observers.iter_mut() {
+                observer.radar(radar.arrival_us, &radar.truth, &radar.sample)?;
+            }
+        }
+        for observer in observers.iter_mut() {
+            observer.imu(&now.imu)?;
+        }
+        profiler.lap(Part::Bookkeeping);
+
+        fusion.step(&now.imu, tick.is_multiple_of(TIME_EVERY_TICKS));
+        profiler.lap(Part::Fusion);
+        metrics.fused(t_us, fusion.steps());
+        let feedback = Feedback {
+            heading: fusion.heading(),
+        };
+        source.sample(t_us, &feedback, &mut profiler);
+        if let Some((f_uwb, f_radar)) = fusion.adapt(t_us) {
+            source.set_rates(f_uwb, f_radar);
+        }
+
+        metrics.energy(fusion.rates_hz());
+        let observe = tick.is_multiple_of(OBSERVE_EVERY_TICKS) && !observers.is_empty();
+        metrics.score(t_us, &now.truth, fusion.estimators(), observe);
+        if observe {
+            let (f_uwb_hz, f_radar_hz) = fusion.rates_hz();
+            let view = TickView {
+                truth: &now.truth,
+                estimates: metrics.views(),
+                heading_est_rad: fusion.estimators()[0].heading_rad(),
+                f_uwb_hz,
+                f_radar_hz,
+                sensing_power_w: metrics.sensing_power_w(),
+                nearest_m: fusion.nearest_m(),
+            };
+            for observer in observers.iter_mut() {
+                observer.tick(&view)?;
+            }
+        }
+        profiler.lap(Part::Bookkeeping);
+
+        if source.finished() || t_us >= limit_us {
+            break;
+        }
+        tick += 1;
+    }
+    for observer in observers.iter_mut() {
+        observer.finish()?;
+    }
+
+    let sim_time_s = (tick * TICK_US) as f64 * 1e-6;
+    let completed = source.finished();
+    let collisions = source.collisions();
+    let mut failure = None;
+    if !completed {
+        failure = Some(format!(
+            "track not completed within {:.1} s",
+            limit_us as f64 * 1e-6
+        ));
+    }
+    if collisions > 0 && !scenario.collisions_expected {
+        failure.get_or_insert_with(|| format!("{collisions} unexpected collision(s)"));
+    }
+    let wall_time_s = wall_start.elapsed().as_secs_f64();
+    let summary = RunSummary {
+        scenario: scenario.name.clone(),
+        world: scenario.world.name.clone(),
+        track: scenario.track.kind_name().to_string(),
+        speed_kmh: scenario.speed_kmh,
+        seed: scenario.seed,
+        sim_time_s,
+        wall_time_s,
+        realtime_factor: if wall_time_s > 0.0 {
+            sim_time_s / wall_time_s
+        } else {
+            0.0
+        },
+        collisions,
+        track_completed: completed,
+        estimators: metrics.estimator_summaries(),
+        energy: metrics.energy_summary(sim_time_s),
+        samples: metrics.samples(),
+        latency_ms: metrics.latency_summary(),
+        faults: scenario.faults.iter().map(ToString::to_string).collect(),
+    };
+    Ok(RunOutcome { summary, failure })
+}

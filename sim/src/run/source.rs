@@ -1,0 +1,65 @@
+//! The first stage: where samples come from. A [`Source`] yields, tick by tick, the IMU sample
+//! and the UWB and radar samples that have reached the fusion core, each with the instant it
+//! was measured and the instant it arrived; it takes back the rates ASA commands. The
+//! simulated world ([`super::simulated::SimulatedSource`]) is one source; a recorded capture
+//! is another.
+
+use feel_fusion::{ImuSample, TimeUs};
+use feel_sensors::GroundTruth;
+use feel_sensors::radar::{ImuHeading, RadarFrame};
+use feel_sensors::uwb::UwbMeasurement;
+use nalgebra::Point2;
+
+use super::profile::Profiler;
+
+/// A sample that has reached the fusion core.
+#[derive(Clone, Debug)]
+pub struct Arrival<T> {
+    /// When it reached the fusion core, µs.
+    pub arrival_us: TimeUs,
+    /// Ground truth at the instant it was measured (`truth.t_us`).
+    pub truth: GroundTruth,
+    /// The sample.
+    pub sample: T,
+}
+
+/// One tick of a source: the state of the world and the IMU sample taken at it.
+#[derive(Clone, Copy, Debug)]
+pub struct Now {
+    /// Ground truth at this tick.
+    pub truth: GroundTruth,
+    /// The IMU sample of this tick.
+    pub imu: ImuSample<f64>,
+}
+
+/// What the fusion stage hands the source after its step.
+#[derive(Clone, Copy, Debug)]
+pub struct Feedback {
+    /// The primary estimator's heading, for the radar's map match.
+    pub heading: ImuHeading,
+}
+
+/// Where the loop's samples come from.
+pub trait Source {
+    /// Moves to `t_us` (one tick on from the last call) and returns the truth and the IMU
+    /// sample there. `control_pose` (position m, heading rad) is what the vehicle steers by,
+    /// `None` for ground truth.
+    fn advance(
+        &mut self,
+        t_us: TimeUs,
+        control_pose: Option<(Point2<f64>, f64)>,
+        profiler: &mut Profiler<'_>,
+    ) -> Now;
+    /// The next UWB cycle that has arrived by `t_us`, oldest first.
+    fn next_uwb(&mut self, t_us: TimeUs) -> Option<Arrival<UwbMeasurement>>;
+    /// The next radar frame that has arrived by `t_us`, oldest first.
+    fn next_radar(&mut self, t_us: TimeUs) -> Option<Arrival<RadarFrame>>;
+    /// Takes the UWB and radar samples due at `t_us`, after the fusion step of that tick.
+    fn sample(&mut self, t_us: TimeUs, feedback: &Feedback, profiler: &mut Profiler<'_>);
+    /// ASA's rate command: the UWB and radar rates from now on, Hz.
+    fn set_rates(&mut self, uwb_hz: f64, radar_hz: f64);
+    /// Whether the source has nothing more to give (the vehicle stopped at its track's end).
+    fn finished(&self) -> bool;
+    /// Collisions of the vehicle so far.
+    fn collisions(&self) -> u32;
+}

@@ -1,0 +1,11 @@
+//! The site: the world file (the plan of a room: outline, obstacles and their materials, UWB
+//! anchors), its raw RON format and its validation.
+//!
+//! Owns: [`spec`] (what RON parses a world file into), [`world`] (the validated world, its
+//! colliders and the sensors' scene). May use: `error`. Knows nothing of the vehicle, sensors'
+//! rates or runs.
+
+pub mod spec;
+pub mod world;
+
+pub use world::{Obstacle, Shape, World, load_world};
