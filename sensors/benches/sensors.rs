@@ -1,5 +1,7 @@
 //! Seeded benchmarks of the sensor models (issue 4 goals: radar frame ≤ 10 µs with the
-//! default ray count in E2-like geometry, UWB fix ≤ 2 µs, IMU sample ≤ 50 ns; medians).
+//! default ray count in E2-like geometry, UWB fix ≤ 2 µs, IMU sample ≤ 50 ns; medians). The
+//! radar frame is the synthesis and the processing together, as the simulator runs them; each
+//! is also timed alone.
 //!
 //! `cargo bench -p feel-sensors --bench sensors -- --warm-up-time 1 --measurement-time 3`
 
@@ -8,11 +10,13 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use feel_sensors::GroundTruth;
 use feel_sensors::geometry::{Circle, Material, Polygon, Scene, Segment};
 use feel_sensors::imu::{Mpu6050, Mpu6050Params};
-use feel_sensors::radar::{Awr1843, Awr1843Params, ImuHeading};
+use feel_sensors::radar::{
+    Awr1843, Awr1843Params, ImuHeading, RadarCloud, RadarLocalizer, RadarProcessingParams,
+};
 use feel_sensors::uwb::{Dwm1001, Dwm1001Params};
 use nalgebra::{Point2, Vector2};
 
@@ -100,22 +104,65 @@ fn benches(c: &mut Criterion) {
         ..lap[(k % LAP_FRAMES) as usize]
     };
 
-    let Ok(mut radar) = Awr1843::new(
-        Awr1843Params::default(),
-        scene.clone(),
-        lap[0].position_m,
-        1,
-    ) else {
+    let part = Awr1843Params::default();
+    let radar_period_us = 1_000_000 / 130;
+    let new_radar = || {
+        Some((
+            Awr1843::new(part, &scene, 1).ok()?,
+            RadarLocalizer::new(
+                &part,
+                RadarProcessingParams::default(),
+                &scene,
+                lap[0].position_m,
+                1,
+            )
+            .ok()?,
+        ))
+    };
+    let Some((mut radar, mut localizer)) = new_radar() else {
         eprintln!("default radar parameters rejected");
         return;
     };
     let mut k = 0u64;
     c.bench_function("radar_frame_e2_default_rays", |b| {
         b.iter(|| {
-            let t = at(k, 1_000_000 / 130);
+            let t = at(k, radar_period_us);
             k += 1;
-            black_box(radar.frame(black_box(&t), ImuHeading::exact(t.heading_rad)))
+            let cloud = radar.cloud(black_box(&t));
+            black_box(localizer.process(cloud, ImuHeading::exact(t.heading_rad)))
         });
+    });
+
+    let Some((mut radar, mut localizer)) = new_radar() else {
+        return;
+    };
+    let mut k = 0u64;
+    c.bench_function("radar_cloud_e2_default_rays", |b| {
+        b.iter(|| {
+            let t = at(k, radar_period_us);
+            k += 1;
+            black_box(radar.cloud(black_box(&t)))
+        });
+    });
+
+    // The processing alone, on one lap of clouds made before any timing (restamped with
+    // their own increasing time, the copy made outside the timing).
+    let clouds: Vec<RadarCloud> = lap.iter().map(|t| radar.cloud(t)).collect();
+    let mut k = 0u64;
+    c.bench_function("radar_process_e2_default_rays", |b| {
+        b.iter_batched(
+            || {
+                let i = (k % LAP_FRAMES) as usize;
+                let cloud = RadarCloud {
+                    t_us: k * radar_period_us,
+                    points: clouds[i].points.clone(),
+                };
+                k += 1;
+                (cloud, ImuHeading::exact(lap[i].heading_rad))
+            },
+            |(cloud, heading)| black_box(localizer.process(cloud, heading)),
+            BatchSize::SmallInput,
+        );
     });
 
     let anchors = [

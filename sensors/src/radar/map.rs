@@ -209,6 +209,13 @@ impl Fan {
         -self.half_fov_rad + self.step_rad * j as f64
     }
 
+    /// Sensor-frame unit direction of every ray, in order.
+    pub(crate) fn directions(&self) -> Vec<Vector2<f64>> {
+        (0..self.rays)
+            .map(|j| Vector2::new(self.azimuth(j).cos(), self.azimuth(j).sin()))
+            .collect()
+    }
+
     /// Rays whose azimuth may fall in the arc `[lo, hi]` (sensor frame, `lo` in (−π, π],
     /// `hi` ≥ `lo`, so the arc may reach past π), with [`RAY_MARGIN`] of margin. An arc of π or
     /// more gets every ray. A shorter one meets the fan (less than π wide) in one piece at

@@ -1,20 +1,29 @@
 //! TI AWR1843 77–81 GHz FMCW radar (AWR1843 datasheet SWRS222; mmWave SDK demo output
-//! format) and the radar's own localization: Doppler ego-velocity and map matching.
+//! format), and the radar localization the host runs on its point clouds: Doppler
+//! ego-velocity and map matching.
 //!
-//! Point cloud: a fan of rays over the field of view is intersected with the map; each first
-//! hit is detected with the probability a CFAR detector has at its SNR (Swerling I:
-//! `P_d = P_fa^(1/(1+SNR))`, Richards, "Fundamentals of Radar Signal Processing" §6.3), the
-//! SNR from the radar equation for an extended surface (`∝ reflectivity · cosⁿθ / R³`);
-//! range and Doppler are reported on their FFT bins as the SDK demo does, with Cramér–Rao
-//! noise `0.551·bin/√SNR` (single-tone frequency estimation); azimuth noise from the angular
-//! resolution and SNR plus a calibration floor; returns from neighbouring rays in one range
-//! bin merge into one point; specular double bounces give ghosts beyond walls; sparse
-//! clutter. Localization: see [`Awr1843::frame`].
+//! Synthesis, [`Awr1843::cloud`]: a fan of rays over the field of view is intersected with
+//! the map; each first hit is detected with the probability a CFAR detector has at its SNR
+//! (Swerling I: `P_d = P_fa^(1/(1+SNR))`, Richards, "Fundamentals of Radar Signal Processing"
+//! §6.3), the SNR from the radar equation for an extended surface (`∝ reflectivity · cosⁿθ /
+//! R³`); range and Doppler are reported on their FFT bins as the SDK demo does, with
+//! Cramér–Rao noise `0.551·bin/√SNR` (single-tone frequency estimation); azimuth noise from
+//! the angular resolution and SNR plus a calibration floor; returns from neighbouring rays in
+//! one range bin merge into one point; specular double bounces give ghosts beyond walls;
+//! sparse clutter. Its [`RadarCloud`] holds what a real AWR1843 reports per point (range,
+//! azimuth, Doppler, SNR), and the ground truth of which points are ghosts.
+//!
+//! Processing, [`RadarLocalizer::process`]: on any [`RadarCloud`], simulated or from a real
+//! radar, with each point's noise from the part's documented model ([`Awr1843Params`]) at its
+//! reported SNR and azimuth; it never reads the ground truth.
 
+mod localize;
 mod map;
 
+pub use localize::{RadarLocalizer, RadarProcessingParams};
+
 use feel_fusion::RadarFix;
-use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
+use nalgebra::{Matrix2, Point2, Vector2};
 use rand::RngExt;
 use rand_distr::{Exp1, StandardNormal};
 
@@ -24,18 +33,65 @@ use crate::rng::{SensorRng, stream};
 use crate::truth::GroundTruth;
 use map::{Fan, FanCast, FanHit, RadarMap, floor};
 
+/// The sensor name in parameter errors, of the part and of its processing.
 const SENSOR: &str = "awr1843";
-
-/// Distance within which a second return must confirm the nearest one before it counts as an
-/// obstacle for ASA, m (five range bins).
-const NEAREST_CONFIRM_M: f64 = 0.2;
 
 /// Cramér–Rao factor of single-tone frequency estimation in FFT bins: √12/(2π) per
 /// √(post-FFT SNR) (Kay, "Fundamentals of Statistical Signal Processing I", §3.11).
 const CRLB_BIN_FACTOR: f64 = 0.551;
 
-/// AWR1843 parameters. `Default`: an indoor short-range chirp profile (3.8 GHz sweep, 256
-/// complex samples, 2 TX × 4 RX TDM-MIMO, 64 chirps per TX) and the radar's localization.
+/// The part's documented range and azimuth noise, from which the synthesis draws and by which
+/// the processing weights: range σ_r = 0.551·Δr/√SNR, reported on bins of Δr (variance
+/// σ_r² + Δr²/12); azimuth σ² = floor² + (0.551·res/max(cos φ, 0.2))²/SNR (the resolution
+/// widens as 1/cos φ off boresight).
+#[derive(Clone, Copy, Debug)]
+struct NoiseModel {
+    /// Range resolution Δr, m.
+    range_resolution_m: f64,
+    /// Azimuth resolution at boresight, rad.
+    azimuth_resolution_rad: f64,
+    /// Azimuth calibration floor², rad².
+    azimuth_floor2: f64,
+}
+
+impl NoiseModel {
+    fn new(p: &Awr1843Params) -> Self {
+        Self {
+            range_resolution_m: p.range_resolution_m,
+            azimuth_resolution_rad: p.azimuth_resolution_deg.to_radians(),
+            azimuth_floor2: p.azimuth_floor_deg.to_radians().powi(2),
+        }
+    }
+
+    /// Range σ before the bins, m, at `inv_sqrt_snr` = 1/√SNR (linear).
+    #[inline]
+    fn range_sigma_m(&self, inv_sqrt_snr: f64) -> f64 {
+        CRLB_BIN_FACTOR * self.range_resolution_m * inv_sqrt_snr
+    }
+
+    /// Variance of the reported (binned) range, m², for the σ `sigma_r_m` before the bins.
+    #[inline]
+    fn range_var_m2(&self, sigma_r_m: f64) -> f64 {
+        let dr = self.range_resolution_m;
+        sigma_r_m * sigma_r_m + dr * dr / 12.0
+    }
+
+    /// (0.551 · azimuth resolution at an azimuth of cosine `cos_azimuth`)², rad².
+    #[inline]
+    fn azimuth_crlb2(&self, cos_azimuth: f64) -> f64 {
+        (CRLB_BIN_FACTOR * (self.azimuth_resolution_rad / cos_azimuth.max(0.2))).powi(2)
+    }
+
+    /// Azimuth variance, rad², from [`NoiseModel::azimuth_crlb2`] and 1/√SNR (linear).
+    #[inline]
+    fn azimuth_var_rad2(&self, crlb2: f64, inv_sqrt_snr: f64) -> f64 {
+        self.azimuth_floor2 + crlb2 * inv_sqrt_snr * inv_sqrt_snr
+    }
+}
+
+/// AWR1843 parameters: what the part does (its localization's are
+/// [`RadarProcessingParams`]). `Default`: an indoor short-range chirp profile (3.8 GHz
+/// sweep, 256 complex samples, 2 TX × 4 RX TDM-MIMO, 64 chirps per TX).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Awr1843Params {
     /// Rays of the simulated fan (uniform over the field of view). 91 = 1.33° apart, ten per
@@ -67,38 +123,6 @@ pub struct Awr1843Params {
     pub multipath_probability: f64,
     /// Mean number of clutter points per frame (Poisson).
     pub clutter_per_frame: f64,
-    /// Most RANSAC draws for the ego-velocity (it stops early once 90 % of the points agree).
-    pub ransac_iterations: usize,
-    /// RANSAC inlier band on the radial velocity, m/s.
-    pub ransac_threshold_mps: f64,
-    /// Fewest Doppler inliers for an ego-velocity. Three fit the two unknowns with one check
-    /// to spare, and in a sparse frame (a wall close ahead merges into two or three points,
-    /// the rest ghosts and clutter) three chance agreements gave a confident velocity 1 m/s
-    /// off; four leave two checks.
-    pub min_doppler_inliers: usize,
-    /// ICP iterations of the map match.
-    pub icp_iterations: usize,
-    /// ICP gate on a point's distance from its surface in the first iteration, m (halved
-    /// from the second on): farther points are ghosts or objects the map lacks.
-    pub icp_gate_m: f64,
-    /// Widest first-iteration gate, m: after each frame without a fix the gate doubles, up
-    /// to this, so a match that lost track can find the map again.
-    pub recovery_gate_m: f64,
-    /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
-    /// match returns the prior with this σ along directions the map does not constrain.
-    pub prior_sigma_m: f64,
-    /// Map and model error added to every point's σ, m.
-    pub map_sigma_m: f64,
-    /// Fewest matched points for a position fix.
-    pub min_match_points: usize,
-    /// Smallest share of the points offered to the match that it must pair for a fix. In
-    /// the cluttered office a match on track pairs 45–65 % of them (corners, ghosts and
-    /// false alarms make the rest); one that pairs a few has slid off the map, and its fix
-    /// would seed the next frame's prior (e2-race-low: 4 of 51 paired 0.9 m off, and the
-    /// next frames locked 2.8 m off with σ 0.1 m).
-    pub min_match_fraction: f64,
-    /// Velocity variance when the Doppler fit fails, (m/s)².
-    pub unknown_velocity_var_m2ps2: f64,
     /// Fix latency after the frame, µs: on-chip processing ≈1.3 ms (SDK demo inter-frame
     /// processing) plus a 64-byte fix over the 921 600 Bd UART (0.7 ms).
     pub latency_us: u64,
@@ -120,17 +144,6 @@ impl Default for Awr1843Params {
             false_alarm_probability: 1e-6,
             multipath_probability: 0.1,
             clutter_per_frame: 1.0,
-            ransac_iterations: 16,
-            ransac_threshold_mps: 0.12,
-            min_doppler_inliers: 4,
-            icp_iterations: 6,
-            icp_gate_m: 0.5,
-            recovery_gate_m: 2.0,
-            prior_sigma_m: 1.0,
-            map_sigma_m: 0.02,
-            min_match_points: 4,
-            min_match_fraction: 0.3,
-            unknown_velocity_var_m2ps2: 100.0,
             latency_us: 2_000,
         }
     }
@@ -159,15 +172,6 @@ impl Awr1843Params {
             ("azimuth_resolution_deg", self.azimuth_resolution_deg),
             ("velocity_resolution_mps", self.velocity_resolution_mps),
             ("max_velocity_mps", self.max_velocity_mps),
-            ("ransac_threshold_mps", self.ransac_threshold_mps),
-            ("icp_gate_m", self.icp_gate_m),
-            ("recovery_gate_m", self.recovery_gate_m),
-            ("prior_sigma_m", self.prior_sigma_m),
-            ("map_sigma_m", self.map_sigma_m),
-            (
-                "unknown_velocity_var_m2ps2",
-                self.unknown_velocity_var_m2ps2,
-            ),
         ] {
             positive(SENSOR, field, value)?;
         }
@@ -191,36 +195,7 @@ impl Awr1843Params {
             self.false_alarm_probability,
             "in (0, 1)",
         )?;
-        probability(SENSOR, "multipath_probability", self.multipath_probability)?;
-        probability(SENSOR, "min_match_fraction", self.min_match_fraction)?;
-        require(
-            self.min_match_points >= 2,
-            SENSOR,
-            "min_match_points",
-            self.min_match_points as f64,
-            "at least 2",
-        )?;
-        require(
-            self.min_doppler_inliers >= 3,
-            SENSOR,
-            "min_doppler_inliers",
-            self.min_doppler_inliers as f64,
-            "at least 3",
-        )?;
-        require(
-            self.icp_iterations >= 1,
-            SENSOR,
-            "icp_iterations",
-            self.icp_iterations as f64,
-            "at least 1",
-        )?;
-        require(
-            self.ransac_iterations >= 1,
-            SENSOR,
-            "ransac_iterations",
-            self.ransac_iterations as f64,
-            "at least 1",
-        )
+        probability(SENSOR, "multipath_probability", self.multipath_probability)
     }
 }
 
@@ -256,7 +231,8 @@ pub struct RadarPoint {
     pub radial_mps: f64,
     /// Detection SNR, linear power ratio (see [`RadarPoint::snr_db`]).
     pub snr: f64,
-    /// Ground truth: a multipath ghost or clutter, not a surface (for display and tests).
+    /// Ground truth: a multipath ghost or clutter, not a surface (for display and tests;
+    /// `false` from a real radar, and never read by [`RadarLocalizer`]).
     pub ghost: bool,
 }
 
@@ -273,6 +249,16 @@ impl RadarPoint {
     }
 }
 
+/// One frame's point cloud as the radar reports it: what the host receives from a real
+/// AWR1843 (SDK demo output) or from [`Awr1843::cloud`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadarCloud {
+    /// Measurement time of the frame, µs.
+    pub t_us: u64,
+    /// Detected points (sensor frame).
+    pub points: Vec<RadarPoint>,
+}
+
 /// One radar frame: the point cloud and what the radar's localization made of it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RadarFrame {
@@ -287,13 +273,6 @@ pub struct RadarFrame {
     /// Doppler ego-velocity in the world frame, m/s (`None` when the fit failed), also when
     /// the map match failed.
     pub velocity_mps: Option<Vector2<f64>>,
-}
-
-/// Per-point noise of a detection, for the map match's weights.
-#[derive(Clone, Copy, Debug)]
-struct PointNoise {
-    range_var_m2: f64,
-    azimuth_var_rad2: f64,
 }
 
 /// Taylor coefficients of sin x / x and of cos x in powers of x², lowest first, to x¹⁶ and
@@ -345,185 +324,7 @@ fn powi_cold(x: f64, n: i32) -> f64 {
     x.powi(n)
 }
 
-/// A map surface as the match sees it along one ray: a point on it, m, its unit normal, and
-/// how far the same surface goes on either side.
-#[derive(Clone, Copy, Debug)]
-struct SurfaceLine {
-    point: Vector2<f64>,
-    normal: Vector2<f64>,
-    /// Whether this ray and both neighbours meet this one surface (the fan's own edge does
-    /// not count): no pairing without.
-    interior: bool,
-    /// Rays on each side (the fewer of the two) to a corner, where the surface meets another
-    /// at nearly the same depth (an occlusion edge, where the depth jumps by a gate or more,
-    /// does not count: the gate refuses points paired across it).
-    corner_clearance: u16,
-    /// Whether the surface curves here (a disc: the neighbours' normals differ).
-    curved: bool,
-}
-
-/// How many σ of a point's azimuth noise the surface under its ray must extend on both sides
-/// before the match pairs it (see [`SurfaceCache::pair`]).
-const PAIRING_SIGMAS: f64 = 2.0;
-
-/// The fan cast from `origin` at `heading_rad` for the match's association, one
-/// [`SurfaceLine`] per ray. It is reused while the estimate stays within
-/// [`SurfaceCache::REUSE_M`] and [`SurfaceCache::REUSE_RAD`] of where it was cast: a point is
-/// then paired through its bearing from `origin`, so only occlusion edges move, by millimetres.
-#[derive(Clone, Debug)]
-struct SurfaceCache {
-    origin: Vector2<f64>,
-    heading_rad: f64,
-    /// Whether the lines were ever cast.
-    valid: bool,
-    /// Largest depth step between two surfaces that still makes a corner, m (the match's
-    /// first gate).
-    corner_depth_m: f64,
-    cast: FanCast,
-    lines: Vec<SurfaceLine>,
-}
-
-impl SurfaceCache {
-    /// Largest move of the estimate before the fan is recast, m.
-    const REUSE_M: f64 = 0.05;
-    /// Largest turn before the fan is recast, rad (2°: the fan's edges still cover the view).
-    const REUSE_RAD: f64 = 0.035;
-
-    fn new(rays: usize, corner_depth_m: f64) -> Self {
-        Self {
-            corner_depth_m,
-            origin: Vector2::zeros(),
-            heading_rad: 0.0,
-            valid: false,
-            cast: FanCast::new(rays),
-            lines: vec![
-                SurfaceLine {
-                    point: Vector2::zeros(),
-                    normal: Vector2::zeros(),
-                    interior: false,
-                    corner_clearance: 0,
-                    curved: false,
-                };
-                rays
-            ],
-        }
-    }
-
-    /// Whether the cached cast still serves an estimate at `x`, `heading_rad`.
-    fn covers(&self, x: Vector2<f64>, heading_rad: f64) -> bool {
-        self.valid
-            && (x - self.origin).norm_squared() < Self::REUSE_M * Self::REUSE_M
-            && map::wrap_angle(heading_rad - self.heading_rad).abs() < Self::REUSE_RAD
-    }
-
-    /// Casts the fan of `ray_dirs` (sensor frame) from `x` at `heading_rad`.
-    fn cast(
-        &mut self,
-        map: &RadarMap,
-        fan: &Fan,
-        ray_dirs: &[Vector2<f64>],
-        max_range_m: f64,
-        x: Vector2<f64>,
-        heading_rad: f64,
-    ) {
-        self.cast.cast(
-            map,
-            fan,
-            ray_dirs,
-            Point2::from(x),
-            heading_rad,
-            max_range_m,
-        );
-        let hits = &self.cast.hits;
-        let last = hits.len() - 1;
-        for (j, (line, (hit, d))) in self
-            .lines
-            .iter_mut()
-            .zip(hits.iter().zip(&self.cast.dirs))
-            .enumerate()
-        {
-            let neighbours = [&hits[j.saturating_sub(1)], &hits[(j + 1).min(last)]];
-            *line = SurfaceLine {
-                point: x + d * hit.distance_m.min(max_range_m),
-                normal: hit.normal,
-                interior: hit.surface != u32::MAX
-                    && neighbours.iter().all(|n| n.surface == hit.surface),
-                corner_clearance: 0,
-                curved: neighbours.iter().any(|n| n.normal != hit.normal),
-            };
-        }
-        // Rays to the nearest corner, counted from the left, then capped from the right.
-        let corner_depth_m = self.corner_depth_m;
-        let step = |run: u16, j: usize, k: usize| {
-            let (a, b) = (&hits[j], &hits[k]);
-            if a.surface == b.surface {
-                run.saturating_add(1)
-            } else if (a.distance_m - b.distance_m).abs() < corner_depth_m {
-                0 // a corner
-            } else {
-                u16::MAX // an occlusion edge, or a ray that meets nothing (infinite distance)
-            }
-        };
-        let mut run = u16::MAX; // the fan's edge is no corner
-        for j in 1..=last {
-            run = step(run, j, j - 1);
-            self.lines[j].corner_clearance = run;
-        }
-        self.lines[0].corner_clearance = u16::MAX;
-        let mut run = u16::MAX;
-        for j in (0..last).rev() {
-            run = step(run, j, j + 1);
-            self.lines[j].corner_clearance = self.lines[j].corner_clearance.min(run);
-        }
-        (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
-    }
-
-    /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
-    /// (normal, signed distance m): that of the ray through it (seen from `origin`), or on
-    /// a disc the nearest of that ray's and its neighbours' tangent lines. `None`: outside
-    /// the fan, nothing there, a ray beside an edge, or one within [`PAIRING_SIGMAS`] σ of a
-    /// corner. There the point could lie on either surface, and pairing it with the one the
-    /// estimate favours only reinforces the estimate's error: with one ray of margin, end-wall
-    /// points a few σ of azimuth noise from a corner were paired with the side wall as the
-    /// side walls left the fan, and gave fixes 0.3 m off across the room with σ 0.06 m.
-    fn pair(
-        &self,
-        fan: &Fan,
-        world: Vector2<f64>,
-        azimuth_sigma_rad: f64,
-    ) -> Option<(Vector2<f64>, f64)> {
-        // In the cast's sensor frame, where the bearing needs no wrapping.
-        let rel = self
-            .cast
-            .rot
-            .inverse_transform_vector(&(world - self.origin));
-        let bearing = map::fast_atan2(rel.y, rel.x);
-        // The nearest ray (rounded by truncation of a non-negative value).
-        let index = fan.index(bearing) + 0.5;
-        if !(0.0..fan.rays as f64).contains(&index) {
-            return None;
-        }
-        let j = index as usize;
-        let line = &self.lines[j];
-        if !line.interior
-            || f64::from(line.corner_clearance)
-                < PAIRING_SIGMAS * azimuth_sigma_rad * fan.rays_per_rad
-        {
-            return None;
-        }
-        let distance = |l: &SurfaceLine| (l.normal, l.normal.dot(&(world - l.point)));
-        if line.curved {
-            self.lines[j.saturating_sub(1)..=(j + 1).min(fan.rays - 1)]
-                .iter()
-                .map(distance)
-                .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        } else {
-            Some(distance(line))
-        }
-    }
-}
-
-/// A simulated AWR1843 with its own localization.
+/// A simulated AWR1843: the point clouds it reports in a world.
 #[derive(Clone, Debug)]
 pub struct Awr1843 {
     p: Awr1843Params,
@@ -532,11 +333,10 @@ pub struct Awr1843 {
     fan: Fan,
     /// Sensor-frame unit direction of every ray.
     ray_dirs: Vec<Vector2<f64>>,
-    /// Per ray: (0.551 · azimuth resolution there)², rad² (the resolution widens as 1/cos φ
-    /// off boresight).
+    /// The part's range and azimuth noise.
+    model: NoiseModel,
+    /// Per ray: [`NoiseModel::azimuth_crlb2`] at its azimuth, rad².
     azimuth_crlb2: Vec<f64>,
-    /// Azimuth calibration floor², rad².
-    azimuth_floor2: f64,
     /// Linear reflectivity per material (index `Material as usize`).
     reflectivity: [f64; Material::ALL.len()],
     /// |Γ| = √reflectivity per material: the specular coefficient at normal incidence.
@@ -546,72 +346,31 @@ pub struct Awr1843 {
     // Per-frame scratch.
     /// The fan cast from the true pose (the returns).
     returns: FanCast,
-    /// The surfaces the match pairs points with.
-    surfaces: SurfaceCache,
-    /// Unit direction of every point in the sensor frame, and which are Doppler inliers.
-    point_dirs: Vec<Vector2<f64>>,
-    inliers: Vec<bool>,
-    /// (normal, residual m, variance m²) of every pair of the match's last iteration.
-    pairs: Vec<(Vector2<f64>, f64, f64)>,
-    noise: Vec<PointNoise>,
-    /// Prior: time, µs, position, velocity (world frame).
-    prior: (u64, Vector2<f64>, Vector2<f64>),
-    /// Frames in a row without a position fix (widens the match's gate).
-    frames_lost: u32,
 }
 
 impl Awr1843 {
-    /// A radar seeing `map`, starting its localization at `start_position_m`; noise from
-    /// the stream `"radar"` of `seed`.
-    // The scene is taken by value as before (callers hand it over); the radar keeps only
-    // its flattened map, ghosts included, so the scene itself is dropped here.
-    #[allow(clippy::needless_pass_by_value)]
-    pub fn new(
-        p: Awr1843Params,
-        map: Scene,
-        start_position_m: Point2<f64>,
-        seed: u64,
-    ) -> Result<Self, SensorError> {
+    /// A radar seeing `world`; noise from the stream `"radar"` of `seed`. It keeps only the
+    /// world's flattened map.
+    pub fn new(p: Awr1843Params, world: &Scene, seed: u64) -> Result<Self, SensorError> {
         p.validate()?;
-        require(
-            start_position_m.x.is_finite() && start_position_m.y.is_finite(),
-            SENSOR,
-            "start_position_m",
-            start_position_m.x + start_position_m.y,
-            "finite coordinates",
-        )?;
-        let half = p.half_fov_deg.to_radians();
-        let fan = Fan::new(half, p.rays);
-        let ray_dirs: Vec<Vector2<f64>> = (0..p.rays)
-            .map(|j| Vector2::new(fan.azimuth(j).cos(), fan.azimuth(j).sin()))
-            .collect();
-        let azimuth_crlb2 = ray_dirs
-            .iter()
-            .map(|d| {
-                (CRLB_BIN_FACTOR * (p.azimuth_resolution_deg.to_radians() / d.x.max(0.2))).powi(2)
-            })
-            .collect();
+        let fan = Fan::new(p.half_fov_deg.to_radians(), p.rays);
+        let ray_dirs = fan.directions();
+        let model = NoiseModel::new(&p);
+        let azimuth_crlb2 = ray_dirs.iter().map(|d| model.azimuth_crlb2(d.x)).collect();
         let reflectivity =
             Material::ALL.map(|m| 10f64.powf(m.props().radar_reflectivity_db / 10.0));
         Ok(Self {
             rng: stream(seed, "radar"),
-            map: RadarMap::new(&map),
+            map: RadarMap::new(world),
             fan,
             ray_dirs,
+            model,
             azimuth_crlb2,
-            azimuth_floor2: p.azimuth_floor_deg.to_radians().powi(2),
             reflectivity,
             gamma: reflectivity.map(f64::sqrt),
             snr_1m: 10f64.powf(p.snr_1m_db / 10.0),
             ln_pfa: p.false_alarm_probability.ln(),
             returns: FanCast::new(p.rays),
-            surfaces: SurfaceCache::new(p.rays, p.icp_gate_m),
-            point_dirs: Vec::new(),
-            inliers: Vec::new(),
-            pairs: Vec::new(),
-            noise: Vec::new(),
-            prior: (0, start_position_m.coords, Vector2::zeros()),
-            frames_lost: 0,
             p,
         })
     }
@@ -663,39 +422,23 @@ impl Awr1843 {
     /// Range and azimuth as reported for a return at `range_m` on ray `ray`; `inv_sqrt_snr`
     /// is 1/√SNR (linear).
     #[inline]
-    fn measure(&mut self, range_m: f64, ray: usize, inv_sqrt_snr: f64) -> (f64, f64, PointNoise) {
+    fn measure(&mut self, range_m: f64, ray: usize, inv_sqrt_snr: f64) -> (f64, f64) {
         let dr = self.p.range_resolution_m;
         let azimuth_rad = self.fan.azimuth(ray);
-        let sigma_r = CRLB_BIN_FACTOR * dr * inv_sqrt_snr;
-        let sigma_a2 = self.azimuth_floor2 + self.azimuth_crlb2[ray] * inv_sqrt_snr * inv_sqrt_snr;
+        let sigma_r = self.model.range_sigma_m(inv_sqrt_snr);
+        let sigma_a2 = self
+            .model
+            .azimuth_var_rad2(self.azimuth_crlb2[ray], inv_sqrt_snr);
         let (n_r, n_a): (f64, f64) = (
             self.rng.sample(StandardNormal),
             self.rng.sample(StandardNormal),
         );
         let range = Self::on_bins(range_m + sigma_r * n_r, dr).max(dr);
-        (
-            range,
-            azimuth_rad + sigma_a2.sqrt() * n_a,
-            PointNoise {
-                range_var_m2: sigma_r * sigma_r + dr * dr / 12.0,
-                azimuth_var_rad2: sigma_a2,
-            },
-        )
+        (range, azimuth_rad + sigma_a2.sqrt() * n_a)
     }
 
-    /// One frame at the true state `truth`: the point cloud against the map, then the radar's
-    /// own localization.
-    ///
-    /// Ego-velocity: static points obey `v_r,i = −(v_x cos φ_i + v_y sin φ_i)` (sensor frame);
-    /// RANSAC over point pairs rejects clutter, least squares over the inliers gives `v` and
-    /// its covariance, rotated to the world with the IMU's heading `imu`. Position: the prior
-    /// (previous fix propagated with the velocity) is refined by point-to-surface ICP over the
-    /// inliers with the heading fixed to the IMU's (see `match_map`); the covariance is the
-    /// inverse of the match's information plus the prior's weak `prior_sigma_m`, so
-    /// directions the map does not constrain (a bare corridor's axis, a lone end wall's
-    /// width) come back with variance ≈ prior_sigma_m², plus the heading's share.
-    /// Nearest: the range of the nearest inlier point a second one confirms (see `nearest`).
-    pub fn frame(&mut self, truth: &GroundTruth, imu: ImuHeading) -> RadarFrame {
+    /// The point cloud the radar reports at the true state `truth`, stamped `truth.t_us`.
+    pub fn cloud(&mut self, truth: &GroundTruth) -> RadarCloud {
         let origin = truth.position_m;
         self.returns.cast(
             &self.map,
@@ -708,7 +451,6 @@ impl Awr1843 {
         let v_sensor = self.returns.rot.inverse() * truth.velocity_mps;
         // Room for a return per ray and a few ghosts and false alarms: no reallocation.
         let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays + 16);
-        self.noise.clear();
         let mut last: Option<(usize, f64)> = None; // (ray, linear SNR) of the last direct point
         for j in 0..self.p.rays {
             let hit = self.returns.hits[j];
@@ -723,7 +465,7 @@ impl Awr1843 {
             }
             let radial = -v_sensor.dot(&self.ray_dirs[j]);
             let inv_sqrt_snr = 1.0 / snr.sqrt();
-            let (range, azimuth, noise) = self.measure(hit.distance_m, j, inv_sqrt_snr);
+            let (range, azimuth) = self.measure(hit.distance_m, j, inv_sqrt_snr);
             let radial_mps = self.doppler(radial, inv_sqrt_snr);
             match (last, points.last_mut()) {
                 // Neighbouring ray in the same range bin: one resolution cell, one point.
@@ -749,14 +491,16 @@ impl Awr1843 {
                         snr,
                         ghost: false,
                     });
-                    self.noise.push(noise);
                     last = Some((j, snr));
                 }
             }
             self.ghost(origin, d, hit, cos_inc, j, radial, &mut points);
         }
         self.clutter(&mut points);
-        self.localize(truth.t_us, imu, points)
+        RadarCloud {
+            t_us: truth.t_us,
+            points,
+        }
     }
 
     /// A multipath ghost of the return `hit` along `d`: the specular bounce off the surface
@@ -798,7 +542,7 @@ impl Awr1843 {
         }
         // The radar cannot tell a ghost from a surface: same noise model as a direct return.
         let inv_sqrt_snr = 1.0 / snr.sqrt();
-        let (range, azimuth, noise) = self.measure(total, ray, inv_sqrt_snr);
+        let (range, azimuth) = self.measure(total, ray, inv_sqrt_snr);
         let radial_mps = self.doppler(radial, inv_sqrt_snr);
         points.push(RadarPoint {
             range_m: range,
@@ -807,7 +551,6 @@ impl Awr1843 {
             snr,
             ghost: true,
         });
-        self.noise.push(noise);
     }
 
     /// Sparse clutter: a Poisson number of false alarms, uniform in range, azimuth and
@@ -835,266 +578,9 @@ impl Awr1843 {
                 snr: threshold_snr * 10f64.powf(0.3 * e),
                 ghost: true,
             });
-            // A false alarm fills one resolution cell uniformly.
-            self.noise.push(PointNoise {
-                range_var_m2: dr * dr / 12.0,
-                azimuth_var_rad2: self.p.azimuth_resolution_deg.to_radians().powi(2) / 12.0,
-            });
             let next: f64 = self.rng.random();
             product *= next;
         }
-    }
-
-    /// Ego-velocity by RANSAC + least squares: `(v, covariance)` in the sensor frame and the
-    /// inlier mask in `inliers` (one entry per point); `None`, and the mask undefined, with
-    /// fewer than `min_doppler_inliers` consistent points.
-    fn ego_velocity(
-        &mut self,
-        points: &[RadarPoint],
-        dirs: &[Vector2<f64>],
-        inliers: &mut Vec<bool>,
-    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
-        let n = points.len();
-        inliers.clear();
-        inliers.resize(n, true);
-        if n < self.p.min_doppler_inliers {
-            return None;
-        }
-        let thr = self.p.ransac_threshold_mps;
-        let count = |v: Vector2<f64>| {
-            dirs.iter()
-                .zip(points)
-                .filter(|(u, p)| (p.radial_mps + u.dot(&v)).abs() <= thr)
-                .count()
-        };
-        let mut best = (0, Vector2::zeros());
-        for _ in 0..self.p.ransac_iterations {
-            let i = self.rng.random_range(0..n);
-            let j = (i + 1 + self.rng.random_range(0..n - 1)) % n;
-            let a = Matrix2::from_rows(&[dirs[i].transpose(), dirs[j].transpose()]);
-            if a.determinant().abs() < 0.1 {
-                continue; // the two directions are too close to separate v_x from v_y
-            }
-            let Some(inv) = a.try_inverse() else { continue };
-            let v = -(inv * Vector2::new(points[i].radial_mps, points[j].radial_mps));
-            let c = count(v);
-            if c > best.0 {
-                best = (c, v);
-                // Adaptive stop (Fischler & Bolles): a pair agreeing with ≥ 90 % of the points
-                // is an all-inlier pair; the least-squares refit below polishes it.
-                if 10 * c >= 9 * n {
-                    break;
-                }
-            }
-        }
-        for ((k, u), p) in inliers.iter_mut().zip(dirs).zip(points) {
-            *k = (p.radial_mps + u.dot(&best.1)).abs() <= thr;
-        }
-        let (mut ata, mut atb, mut m) = (Matrix2::zeros(), Vector2::zeros(), 0usize);
-        for ((u, p), _) in dirs
-            .iter()
-            .zip(points)
-            .zip(inliers.iter())
-            .filter(|(_, k)| **k)
-        {
-            ata += u * u.transpose();
-            atb -= u * p.radial_mps;
-            m += 1;
-        }
-        if m < self.p.min_doppler_inliers {
-            return None;
-        }
-        let inv = ata.try_inverse()?;
-        let v = inv * atb;
-        let rss: f64 = dirs
-            .iter()
-            .zip(points)
-            .zip(inliers.iter())
-            .filter(|(_, k)| **k)
-            .map(|((u, p), _)| (p.radial_mps + u.dot(&v)).powi(2))
-            .sum();
-        // Residual variance, at least the Doppler-bin quantization variance Δv²/12.
-        let s2 = (rss / (m - 2).max(1) as f64).max(self.p.velocity_resolution_mps.powi(2) / 12.0);
-        Some((v, inv * s2))
-    }
-
-    /// Ego-velocity, map match and nearest distance for the cloud `points`.
-    fn localize(&mut self, t_us: u64, heading: ImuHeading, points: Vec<RadarPoint>) -> RadarFrame {
-        let rot = Rotation2::new(heading.rad);
-        let (mut dirs, mut inliers) = (
-            core::mem::take(&mut self.point_dirs),
-            core::mem::take(&mut self.inliers),
-        );
-        dirs.clear();
-        dirs.extend(points.iter().map(|p| unit_at(p.azimuth_rad)));
-        let (velocity, velocity_cov) =
-            if let Some((v, c)) = self.ego_velocity(&points, &dirs, &mut inliers) {
-                let r = rot.matrix();
-                (Some(rot * v), r * c * r.transpose())
-            } else {
-                // Without a velocity no point can be told static: every one is used.
-                inliers.fill(true);
-                (
-                    None,
-                    Matrix2::identity() * self.p.unknown_velocity_var_m2ps2,
-                )
-            };
-        let nearest_m = Self::nearest(&points, &dirs, &inliers);
-
-        let (t0, p0, v0) = self.prior;
-        let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
-        let prior = p0 + velocity.unwrap_or(v0) * dt;
-        let matched = self.match_map(prior, heading, &rot, &points, &dirs, &inliers);
-        (self.point_dirs, self.inliers) = (dirs, inliers);
-        self.frames_lost = if matched.is_some() {
-            0
-        } else {
-            self.frames_lost.saturating_add(1)
-        };
-        let v_world = velocity.unwrap_or(v0);
-        let position = matched.map_or(prior, |(x, _)| x);
-        self.prior = (t_us, position, v_world);
-        let fix = matched.map(|(x, cov)| RadarFix {
-            t_us: t_us + self.p.latency_us,
-            t_meas_us: t_us,
-            position_m: x,
-            velocity_mps: v_world,
-            position_var_m2: Vector2::new(cov[(0, 0)], cov[(1, 1)]),
-            velocity_var_m2ps2: Vector2::new(velocity_cov[(0, 0)], velocity_cov[(1, 1)]),
-        });
-        RadarFrame {
-            points,
-            fix,
-            nearest_m,
-            position_cov_m2: matched.map(|(_, c)| c),
-            velocity_mps: velocity,
-        }
-    }
-
-    /// ASA's d: the range of the nearest Doppler inlier that a second inlier confirms within
-    /// [`NEAREST_CONFIRM_M`]. Surfaces give clusters of returns; a lone false alarm that
-    /// happens to pass the Doppler test (about 1 in 20 at rest) is no obstacle.
-    fn nearest(points: &[RadarPoint], dirs: &[Vector2<f64>], inliers: &[bool]) -> Option<f64> {
-        let at = |i: usize| dirs[i] * points[i].range_m;
-        let mut floor_m = f64::NEG_INFINITY;
-        loop {
-            // The nearest inlier beyond the ones already refused (ties: the first).
-            let (i, range_m) = (0..points.len())
-                .filter(|&i| inliers[i] && points[i].range_m > floor_m)
-                .map(|i| (i, points[i].range_m))
-                .min_by(|a, b| a.1.total_cmp(&b.1))?;
-            let confirmed = (0..points.len()).any(|k| {
-                k != i && inliers[k] && (at(k) - at(i)).norm_squared() < NEAREST_CONFIRM_M.powi(2)
-            });
-            if confirmed {
-                return Some(range_m);
-            }
-            floor_m = range_m;
-        }
-    }
-
-    /// Point-to-surface ICP of the translation with the heading fixed, from `prior`, over
-    /// the points marked in `use_point`; returns the position and its covariance, `None` with
-    /// too few pairs.
-    ///
-    /// Projective association: each point is paired with the surface its own ray meets when
-    /// the fan is cast from the estimate (see [`SurfaceCache::pair`]). Pairing by the nearest
-    /// surface instead takes end-wall points near a corner for side-wall points once the side
-    /// wall is out of view, and pulls the fix across. A point farther from its surface than
-    /// the gate is a multipath ghost (beyond it) or an object the map lacks (short of it) and
-    /// is left out. Each iteration solves the linear point-to-line problem exactly; iterations
-    /// go on while the estimate still moves by 1 cm or more, with the fan recast whenever the
-    /// estimate leaves the reach of the cached cast.
-    fn match_map(
-        &mut self,
-        prior: Vector2<f64>,
-        heading: ImuHeading,
-        rot: &Rotation2<f64>,
-        points: &[RadarPoint],
-        dirs: &[Vector2<f64>],
-        use_point: &[bool],
-    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
-        let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
-        let offered = use_point.iter().filter(|u| **u).count();
-        let min_pairs = self
-            .p
-            .min_match_points
-            .max((self.p.min_match_fraction * offered as f64).ceil() as usize);
-        let map_var = self.p.map_sigma_m.powi(2);
-        let heading_var = heading.sigma_rad * heading.sigma_rad;
-        let heading = heading.rad;
-        let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
-            .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
-        let mut x = prior;
-        let mut result = None;
-        for _ in 0..self.p.icp_iterations {
-            if !self.surfaces.covers(x, heading) {
-                self.surfaces.cast(
-                    &self.map,
-                    &self.fan,
-                    &self.ray_dirs,
-                    self.p.max_range_m,
-                    x,
-                    heading,
-                );
-            }
-            // Information, gradient and the residuals' sensitivity to the heading.
-            let (mut info, mut grad, mut tilt) =
-                (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
-            self.pairs.clear();
-            for (((p, noise), d), _) in points
-                .iter()
-                .zip(&self.noise)
-                .zip(dirs)
-                .zip(use_point)
-                .filter(|(_, u)| **u)
-            {
-                let radial = rot * d;
-                let offset = radial * p.range_m;
-                let Some((n, e)) =
-                    self.surfaces
-                        .pair(&self.fan, x + offset, noise.azimuth_var_rad2.sqrt())
-                else {
-                    continue;
-                };
-                if e.abs() > gate {
-                    continue;
-                }
-                let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
-                let var = n.dot(&radial).powi(2) * noise.range_var_m2
-                    + cross_n * cross_n * p.range_m * p.range_m * noise.azimuth_var_rad2
-                    + map_var;
-                info += n * n.transpose() / var;
-                grad += n * (e / var);
-                // d e / d heading = n · (offset turned by 90°).
-                tilt += n * (n.dot(&Vector2::new(-offset.y, offset.x)) / var);
-                self.pairs.push((n, e, var));
-            }
-            let cov = (info + prior_info).try_inverse()?;
-            let step = -(cov * (grad + prior_info * (x - prior)));
-            x += step;
-            let m = self.pairs.len();
-            result = (m >= min_pairs).then(|| {
-                let chi2: f64 = self
-                    .pairs
-                    .iter()
-                    .map(|(n, e, var)| (e + n.dot(&step)).powi(2) / var)
-                    .sum();
-                // Inflated by the normalized residual when the model is optimistic; the
-                // heading's share: the solution moves by −cov·tilt per radian of heading.
-                let turn = cov * tilt;
-                (
-                    x,
-                    cov * (chi2 / (m.saturating_sub(2).max(1)) as f64).max(1.0)
-                        + turn * turn.transpose() * heading_var,
-                )
-            });
-            if step.norm_squared() < 1e-4 {
-                break;
-            }
-            gate = (0.5 * gate).max(0.5 * self.p.icp_gate_m);
-        }
-        result
     }
 }
 

@@ -1,5 +1,5 @@
 use super::*;
-use crate::geometry::{Circle, Polygon, Segment};
+use crate::geometry::{Circle, Geometry, Polygon, Segment};
 
 fn wall(a: (f64, f64), b: (f64, f64), material: Material) -> Segment {
     Segment {
@@ -108,7 +108,7 @@ fn tolerance(p: &Awr1843Params, point: &RadarPoint) -> f64 {
 fn points_lie_on_surfaces_or_are_flagged() {
     let scene = cluttered();
     let p = Awr1843Params::default();
-    let mut radar = Awr1843::new(p, scene.clone(), Point2::new(1.5, 4.0), 1).unwrap();
+    let mut radar = Awr1843::new(p, &scene, 1).unwrap();
     let (mut real, mut ghosts) = (0, 0);
     for k in 0..300u64 {
         let truth = moving(
@@ -118,10 +118,7 @@ fn points_lie_on_surfaces_or_are_flagged() {
             1.0,
             k * 7_692,
         );
-        for point in radar
-            .frame(&truth, ImuHeading::exact(truth.heading_rad))
-            .points
-        {
+        for point in radar.cloud(&truth).points {
             if point.ghost {
                 ghosts += 1;
                 continue;
@@ -151,11 +148,11 @@ fn nothing_behind_an_obstacle_is_seen() {
         ..Scene::default()
     };
     let p = Awr1843Params::default();
-    let mut radar = Awr1843::new(p, scene, Point2::origin(), 2).unwrap();
+    let mut radar = Awr1843::new(p, &scene, 2).unwrap();
     let (mut beyond_ghosts, mut real) = (0, 0);
     for k in 0..100u64 {
         let truth = moving(0.0, 0.02 * k as f64, 0.0, 0.5, k * 10_000);
-        for point in radar.frame(&truth, ImuHeading::exact(0.0)).points {
+        for point in radar.cloud(&truth).points {
             let w = point.world_position(truth.position_m, 0.0);
             if point.ghost {
                 beyond_ghosts += usize::from(w.x > 3.5);
@@ -173,21 +170,28 @@ fn nothing_behind_an_obstacle_is_seen() {
     assert!(beyond_ghosts > 0);
 }
 
-/// RMS world-frame ego-velocity error over random poses of the cluttered room at `speed`,
-/// over the frames that give a velocity; each pose must give one but for a few sparse views
-/// (a wall close ahead).
+/// Least distance from the radar (at the vehicle's reference point, the centre of its
+/// 0.30 m × 0.25 m footprint) to a surface, m: the footprint's half diagonal.
+const FOOTPRINT_CLEARANCE_M: f64 = 0.2;
+
+/// RMS world-frame ego-velocity error over random poses of the cluttered room at `speed`
+/// that the vehicle can take (clear of every surface by [`FOOTPRINT_CLEARANCE_M`]), over the
+/// frames that give a velocity; each pose must give one but for a few sparse views (a wall
+/// close ahead).
 fn velocity_rmse(speed: f64) -> f64 {
-    let mut radar = Awr1843::new(
+    let scene = cluttered();
+    let mut radar = radar_in(
         Awr1843Params::default(),
-        cluttered(),
-        Point2::new(6.0, 4.0),
+        RadarProcessingParams::default(),
+        &scene,
+        (6.0, 4.0),
         3,
-    )
-    .unwrap();
+    );
     let mut rng = crate::rng::stream(99, "poses");
     let (mut sum, mut fits) = (0.0, 0usize);
     let n = 400;
-    for k in 0..n {
+    let mut k = 0;
+    while k < n {
         let (x, y, h): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
         let truth = moving(
             2.0 + 8.0 * x,
@@ -196,6 +200,14 @@ fn velocity_rmse(speed: f64) -> f64 {
             speed,
             k * 7_692,
         );
+        // A pose touching a column or plant (or inside one) is none the vehicle can take:
+        // there the rays merge into a few points whose Doppler and azimuth disagree by an
+        // error that grows with the speed, and one such frame (0.5 mm from a plant, 0.4 m/s
+        // off) dominated the RMSE.
+        if surface_distance(&scene, truth.position_m) < FOOTPRINT_CLEARANCE_M {
+            continue;
+        }
+        k += 1;
         let frame = radar.frame(&truth, ImuHeading::exact(truth.heading_rad));
         if let Some(v) = frame.velocity_mps {
             sum += (v - truth.velocity_mps).norm_squared();
@@ -223,22 +235,46 @@ fn doppler_ego_velocity_error_falls_with_speed() {
     assert!(slow < 0.05 && fast < 0.05, "{slow} {fast}");
 }
 
-/// A radar with parameters `p` in `scene` that believes it starts at `believed_start`.
-fn radar_in(p: Awr1843Params, scene: Scene, believed_start: (f64, f64), seed: u64) -> Awr1843 {
-    Awr1843::new(
-        p,
-        scene,
-        Point2::new(believed_start.0, believed_start.1),
-        seed,
-    )
-    .unwrap()
+/// The simulated part and our processing of its clouds, as the simulator pairs them.
+struct Radar {
+    part: Awr1843,
+    localizer: RadarLocalizer,
+}
+
+impl Radar {
+    /// The frame at the true state `truth` with the IMU heading `heading`.
+    fn frame(&mut self, truth: &GroundTruth, heading: ImuHeading) -> RadarFrame {
+        self.localizer.process(self.part.cloud(truth), heading)
+    }
+}
+
+/// A radar with parameters `p` in `scene`, its processing with `q`, that believes it starts
+/// at `believed_start`.
+fn radar_in(
+    p: Awr1843Params,
+    q: RadarProcessingParams,
+    scene: &Scene,
+    believed_start: (f64, f64),
+    seed: u64,
+) -> Radar {
+    Radar {
+        part: Awr1843::new(p, scene, seed).unwrap(),
+        localizer: RadarLocalizer::new(
+            &p,
+            q,
+            scene,
+            Point2::new(believed_start.0, believed_start.1),
+            seed,
+        )
+        .unwrap(),
+    }
 }
 
 /// Every frame `radar` takes on a straight drive at 1.11 m/s and 130 Hz from `from` along
 /// `heading`, with the truth it saw; the IMU heading it is given is `imu_error.rad` off, with
 /// the σ `imu_error.sigma_rad`.
 fn drive(
-    mut radar: Awr1843,
+    mut radar: Radar,
     from: (f64, f64),
     heading: f64,
     imu_error: ImuHeading,
@@ -267,13 +303,19 @@ fn drive(
 /// RMS position error of the radar's fixes along a straight drive (see [`drive`]), and the
 /// last frame's position covariance.
 fn drive_rmse(
-    scene: Scene,
+    scene: &Scene,
     from: (f64, f64),
     heading: f64,
     frames: u64,
     seed: u64,
 ) -> (f64, Option<Matrix2<f64>>) {
-    let radar = radar_in(Awr1843Params::default(), scene, from, seed);
+    let radar = radar_in(
+        Awr1843Params::default(),
+        RadarProcessingParams::default(),
+        scene,
+        from,
+        seed,
+    );
     let run = drive(radar, from, heading, ImuHeading::exact(0.0), frames);
     let errors: Vec<f64> = run
         .iter()
@@ -298,7 +340,13 @@ fn end_wall_alone_constrains_only_the_axis() {
     // before corners were kept clear by 2σ of azimuth noise (SurfaceCache::pair), 4 of 60
     // seeds handed over 3–6σ off.
     for seed in 1..=20 {
-        let radar = radar_in(Awr1843Params::default(), room(12.0, 8.0), (1.5, 4.0), seed);
+        let radar = radar_in(
+            Awr1843Params::default(),
+            RadarProcessingParams::default(),
+            &room(12.0, 8.0),
+            (1.5, 4.0),
+            seed,
+        );
         let run = drive(radar, (1.5, 4.0), 0.0, ImuHeading::exact(0.0), 1100);
         let fixes: Vec<_> = run
             .iter()
@@ -347,7 +395,7 @@ fn map_match_is_better_in_clutter_than_in_an_empty_room() {
     // Three seeds each, so one lucky seed cannot decide it.
     let mean = |scene: fn() -> Scene| {
         (1..=3)
-            .map(|seed| drive_rmse(scene(), (1.5, 4.0), 0.0, 520, seed).0)
+            .map(|seed| drive_rmse(&scene(), (1.5, 4.0), 0.0, 520, seed).0)
             .sum::<f64>()
             / 3.0
     };
@@ -368,7 +416,7 @@ fn corridor_axis_is_degenerate() {
         ],
         ..Scene::default()
     };
-    let (cross_rmse, cov) = drive_rmse(corridor, (0.0, 1.2), 0.0, 260, 4);
+    let (cross_rmse, cov) = drive_rmse(&corridor, (0.0, 1.2), 0.0, 260, 4);
     let cov = cov.unwrap();
     eprintln!("corridor covariance {cov}");
     assert!(cov[(0, 0)] > 100.0 * cov[(1, 1)], "{cov}");
@@ -379,13 +427,13 @@ fn corridor_axis_is_degenerate() {
 #[test]
 fn same_seed_same_frames() {
     let run = |seed| {
-        let mut radar = Awr1843::new(
+        let mut radar = radar_in(
             Awr1843Params::default(),
-            cluttered(),
-            Point2::new(2.0, 4.0),
+            RadarProcessingParams::default(),
+            &cluttered(),
+            (2.0, 4.0),
             seed,
-        )
-        .unwrap();
+        );
         (0..20u64)
             .map(|k| {
                 radar.frame(
@@ -419,7 +467,18 @@ fn invalid_rays_is_an_error() {
         ..Awr1843Params::default()
     };
     assert!(matches!(
-        Awr1843::new(p, Scene::default(), Point2::origin(), 1),
+        Awr1843::new(p, &Scene::default(), 1),
+        Err(SensorError::InvalidParameter { field: "rays", .. })
+    ));
+    // The processing builds its fan from the same part.
+    assert!(matches!(
+        RadarLocalizer::new(
+            &p,
+            RadarProcessingParams::default(),
+            &Scene::default(),
+            Point2::origin(),
+            1
+        ),
         Err(SensorError::InvalidParameter { field: "rays", .. })
     ));
 }
@@ -432,7 +491,13 @@ fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
         rad: heading_error_deg.to_radians(),
         sigma_rad: heading_sigma_deg.to_radians(),
     };
-    let radar = radar_in(Awr1843Params::default(), cluttered(), (1.5, 4.0), 7);
+    let radar = radar_in(
+        Awr1843Params::default(),
+        RadarProcessingParams::default(),
+        &cluttered(),
+        (1.5, 4.0),
+        7,
+    );
     let run = drive(radar, (1.5, 4.0), 0.0, imu_error, 520);
     let (mut sum, mut n) = (0.0, 0);
     for (truth, frame) in &run {
@@ -471,15 +536,15 @@ const LOST_STARTS: [(f64, f64); 8] = [
     (3.2, 3.5),
 ];
 
-/// Over 1 s drives along y = 4 from (1.5, 4.0) by radars with parameters `p` that believe
-/// they start at each of `starts`, 20 seeds each: how many drives end within 10 cm, and how
-/// many fixes on the way were confidently wrong (more than 0.3 m and 4σ off).
-fn lost_drives(p: Awr1843Params, starts: &[(f64, f64)]) -> (usize, usize) {
+/// Over 1 s drives along y = 4 from (1.5, 4.0) by radars with processing parameters `q`
+/// that believe they start at each of `starts`, 20 seeds each: how many drives end within
+/// 10 cm, and how many fixes on the way were confidently wrong (more than 0.3 m and 4σ off).
+fn lost_drives(q: RadarProcessingParams, starts: &[(f64, f64)]) -> (usize, usize) {
     let (mut recovered, mut wrong) = (0, 0);
     for &start in starts {
         for seed in 1..=20 {
             let run = drive(
-                radar_in(p, cluttered(), start, seed),
+                radar_in(Awr1843Params::default(), q, &cluttered(), start, seed),
                 (1.5, 4.0),
                 0.0,
                 ImuHeading::exact(0.0),
@@ -509,9 +574,9 @@ fn a_lost_match_finds_the_map_again() {
     // gate widens frame by frame until the walls and furniture pull the fix back. ICP is
     // local: from farther away, or with furniture between, it may settle elsewhere, and
     // whether it does depends on the noise, so this counts recoveries over seeds.
-    let with_gate = |recovery_gate_m: f64| Awr1843Params {
+    let with_gate = |recovery_gate_m: f64| RadarProcessingParams {
         recovery_gate_m,
-        ..Awr1843Params::default()
+        ..RadarProcessingParams::default()
     };
     // Measured: 159 of the 160 drives within 10 cm after 1 s (136 before a match had to pair
     // 30 % of its points).
@@ -536,11 +601,11 @@ fn a_match_that_pairs_few_of_its_points_gives_no_fix() {
     // On the way back from a wrong start, a match pairing a handful of its points reports
     // a fix far off with a small σ. Measured over the 160 drives (≈20 000 fixes): none
     // confidently wrong when 30 % must pair, 3238 when any 4 points do.
-    let (_, wrong) = lost_drives(Awr1843Params::default(), &LOST_STARTS);
+    let (_, wrong) = lost_drives(RadarProcessingParams::default(), &LOST_STARTS);
     assert!(wrong <= 20, "{wrong} confidently wrong fixes");
-    let anything = Awr1843Params {
+    let anything = RadarProcessingParams {
         min_match_fraction: 0.0,
-        ..Awr1843Params::default()
+        ..RadarProcessingParams::default()
     };
     let (_, wrong_anyway) = lost_drives(anything, &LOST_STARTS);
     assert!(
@@ -553,7 +618,11 @@ fn a_match_that_pairs_few_of_its_points_gives_no_fix() {
 fn false_alarms_are_not_obstacles() {
     // Twenty false alarms a frame, at rest (where one in twenty passes the Doppler test):
     // ASA's nearest distance must still be that of a real surface, never a lone false alarm
-    // nearer than every surface.
+    // nearer than every surface. Two false alarms within 0.2 m of each other that both pass
+    // the Doppler test confirm each other; that happens in about one frame in 1500 here
+    // (before the synthesis and processing were split as after: 67 and 62 such frames in
+    // 300 seeds × 300 frames, at most 2 in one seed's 300), so a few are allowed, against
+    // the dozens of frames in which a lone one would be nearest without the check.
     let scene = cluttered();
     let p = Awr1843Params {
         clutter_per_frame: 20.0,
@@ -561,21 +630,32 @@ fn false_alarms_are_not_obstacles() {
     };
     let at = Point2::new(3.0, 4.0);
     let true_nearest = surface_distance(&scene, at);
-    let mut radar = Awr1843::new(p, scene, at, 5).unwrap();
-    let mut nearest_seen = f64::INFINITY;
+    let mut radar = radar_in(p, RadarProcessingParams::default(), &scene, (at.x, at.y), 5);
+    // Nearer than a range bin and a half of noise short of the nearest surface in view.
+    let too_near = true_nearest - 0.06;
+    let (mut wrong, mut lone) = (0, 0);
     for k in 0..300u64 {
         let frame = radar.frame(
             &moving(at.x, at.y, 0.0, 0.0, k * 10_000),
             ImuHeading::exact(0.0),
         );
-        if let Some(d) = frame.nearest_m {
-            nearest_seen = nearest_seen.min(d);
-        }
+        wrong += usize::from(frame.nearest_m.is_some_and(|d| d < too_near));
+        // A false alarm on the three Doppler bins about zero passes the Doppler test at rest.
+        lone += usize::from(
+            frame
+                .points
+                .iter()
+                .any(|q| q.ghost && q.radial_mps.abs() < 0.15 && q.range_m < too_near),
+        );
     }
-    // Within a range bin and a half of noise of the nearest surface in view.
+    eprintln!("{wrong} of 300 frames nearer than every surface; {lone} with a false alarm there");
     assert!(
-        nearest_seen > true_nearest - 0.06,
-        "nearest {nearest_seen} m, nearest surface {true_nearest} m"
+        wrong <= 3,
+        "{wrong} frames nearer than the surface at {true_nearest} m"
+    );
+    assert!(
+        lone >= 30,
+        "only {lone} frames with a false alarm nearer than every surface"
     );
 }
 
@@ -591,4 +671,103 @@ fn unit_vectors_match_libm() {
             "{a}: {u} vs ({c}, {s})"
         );
     }
+}
+
+#[test]
+fn localizer_fixes_a_hand_made_cloud() {
+    // No synthesis: the cloud a perfect radar would report in an 8 m × 8 m room, points
+    // exactly on the walls at azimuths between the fan's rays (a real radar's are not on
+    // them), the Doppler of a known velocity, 40 dB SNR. The localizer starts 0.25 m off.
+    let scene = room(8.0, 8.0);
+    let part = Awr1843Params::default();
+    let mut localizer = RadarLocalizer::new(
+        &part,
+        RadarProcessingParams::default(),
+        &scene,
+        Point2::new(3.2, 3.85),
+        1,
+    )
+    .unwrap();
+    let heading: f64 = 0.3;
+    for k in 0..5u64 {
+        let s = 0.01 * k as f64; // 1 m/s, one frame every 10 ms
+        let truth = moving(
+            3.0 + s * heading.cos(),
+            4.0 + s * heading.sin(),
+            heading,
+            1.0,
+            k * 10_000,
+        );
+        let points = (0..60)
+            .map(|i| {
+                let azimuth_rad = -1.0 + 2.0 * f64::from(i) / 59.0;
+                let a = heading + azimuth_rad;
+                let dir = Vector2::new(a.cos(), a.sin());
+                let hit = scene.ray_cast(truth.position_m, dir, 20.0).unwrap();
+                RadarPoint {
+                    range_m: hit.distance_m,
+                    azimuth_rad,
+                    radial_mps: -truth.velocity_mps.dot(&dir),
+                    snr: 1e4,
+                    ghost: false,
+                }
+            })
+            .collect();
+        let cloud = RadarCloud {
+            t_us: truth.t_us,
+            points,
+        };
+        let frame = localizer.process(cloud, ImuHeading::exact(heading));
+        let fix = frame.fix.unwrap();
+        let error = (fix.position_m - truth.position_m.coords).norm();
+        assert!(error < 0.003, "frame {k}: fix {error} m off");
+        let velocity_error = (fix.velocity_mps - truth.velocity_mps).norm();
+        assert!(
+            velocity_error < 0.01,
+            "frame {k}: velocity {velocity_error} m/s off"
+        );
+        assert_eq!(fix.t_meas_us, truth.t_us);
+        assert_eq!(fix.t_us, truth.t_us + part.latency_us);
+    }
+}
+
+#[test]
+fn point_noise_at_boresight_is_the_closed_form() {
+    // What a real AWR1843 reports is all the localizer has: the part's model at the reported
+    // SNR and azimuth, the same for a ghost.
+    let part = Awr1843Params::default();
+    let localizer = RadarLocalizer::new(
+        &part,
+        RadarProcessingParams::default(),
+        &room(8.0, 8.0),
+        Point2::new(4.0, 4.0),
+        1,
+    )
+    .unwrap();
+    let point = RadarPoint {
+        range_m: 3.0,
+        azimuth_rad: 0.0,
+        radial_mps: 0.0,
+        snr: 100.0,
+        ghost: false,
+    };
+    let noise = localizer.point_noise(&point);
+    let dr = part.range_resolution_m;
+    let sigma_r = 0.551 * dr / 100f64.sqrt();
+    let range_var = sigma_r * sigma_r + dr * dr / 12.0;
+    let azimuth_var = part.azimuth_floor_deg.to_radians().powi(2)
+        + (0.551 * part.azimuth_resolution_deg.to_radians() / 1.0).powi(2) / 100.0;
+    assert!(
+        (noise.range_var_m2 - range_var).abs() < 1e-12 * range_var,
+        "{noise:?} vs {range_var}"
+    );
+    assert!(
+        (noise.azimuth_var_rad2 - azimuth_var).abs() < 1e-12 * azimuth_var,
+        "{noise:?} vs {azimuth_var}"
+    );
+    let ghost = RadarPoint {
+        ghost: true,
+        ..point
+    };
+    assert_eq!(localizer.point_noise(&ghost), noise);
 }

@@ -1,14 +1,15 @@
-//! The second stage: the estimators side by side on the same samples, and ASA, whose rate
-//! commands go back to the source. It sees samples only, never the world: what a simulated
-//! source or a recorded capture delivers is handled alike.
+//! The second stage: the radar's localization on the host, the estimators side by side on the
+//! same samples, and ASA, whose rate commands go back to the source. It sees samples only,
+//! never the world: what a simulated source or a recorded capture delivers is handled alike.
 
+use std::collections::VecDeque;
 use std::time::Instant;
 
 use feel_fusion::{
     Asa, AsaParams, Estimator, EstimatorConfig, EstimatorKind, FusionError, ImuSample, StepReport,
     TimeUs,
 };
-use feel_sensors::radar::{ImuHeading, RadarFrame};
+use feel_sensors::radar::{ImuHeading, RadarCloud, RadarFrame, RadarLocalizer};
 use feel_sensors::uwb::UwbMeasurement;
 use nalgebra::{Point2, Vector2};
 
@@ -26,8 +27,19 @@ pub struct EstimatorStep {
     pub elapsed_ns: Option<f64>,
 }
 
-/// The estimators and ASA.
+/// How far back the primary heading is kept for radar clouds still in flight, µs: well beyond
+/// the AWR1843's 2 ms from frame to host.
+const HEADING_HISTORY_US: TimeUs = 100_000;
+
+/// The radar's localization, the estimators and ASA.
 pub struct FusionStage {
+    radar: RadarLocalizer,
+    /// The last radar frame localized (for the observers).
+    frame: RadarFrame,
+    /// (tick, primary heading after that tick's step), oldest first, over the last
+    /// [`HEADING_HISTORY_US`]: a cloud is localized when it arrives, with the heading of the
+    /// instant it was measured.
+    headings: VecDeque<(TimeUs, ImuHeading)>,
     estimators: Vec<Estimator<f64>>,
     steps: Vec<EstimatorStep>,
     asa: Option<Asa>,
@@ -40,10 +52,11 @@ pub struct FusionStage {
 
 impl FusionStage {
     /// `kinds` side by side (the first drives ASA and control), each built from `config` and
-    /// starting at `start` (position m, heading rad). With `asa`, rates start at its maxima and
-    /// ASA steps every period once `calibration_us` has passed; without, the rates stay
-    /// `fixed_rates_hz` (UWB, radar).
+    /// starting at `start` (position m, heading rad), with `radar` localizing the clouds. With
+    /// `asa`, rates start at its maxima and ASA steps every period once `calibration_us` has
+    /// passed; without, the rates stay `fixed_rates_hz` (UWB, radar).
     pub fn new(
+        radar: RadarLocalizer,
         kinds: &[EstimatorKind],
         config: &EstimatorConfig<f64>,
         start: (Point2<f64>, f64),
@@ -67,6 +80,15 @@ impl FusionStage {
             .as_ref()
             .map_or(fixed_rates_hz, |a| (a.uwb_hz(), a.radar_hz()));
         Ok(Self {
+            radar,
+            frame: RadarFrame {
+                points: Vec::new(),
+                fix: None,
+                nearest_m: None,
+                position_cov_m2: None,
+                velocity_mps: None,
+            },
+            headings: VecDeque::new(),
             steps: vec![
                 EstimatorStep {
                     outcome: Ok(StepReport::default()),
@@ -94,15 +116,30 @@ impl FusionStage {
         }
     }
 
-    /// A radar frame that reached the fusion core: its fix goes to every estimator, its
-    /// nearest distance to ASA.
-    pub fn on_radar(&mut self, frame: &RadarFrame) {
-        if let Some(fix) = &frame.fix {
+    /// A radar cloud that reached the fusion core: localized with the primary heading of its
+    /// measurement instant, its fix goes to every estimator, its nearest distance to ASA.
+    /// Returns the localized frame.
+    pub fn on_radar(&mut self, cloud: RadarCloud) -> &RadarFrame {
+        let heading = self.heading_at(cloud.t_us);
+        self.frame = self.radar.process(cloud, heading);
+        if let Some(fix) = &self.frame.fix {
             for estimator in &mut self.estimators {
                 estimator.push_radar(fix);
             }
         }
-        self.nearest_m = frame.nearest_m;
+        self.nearest_m = self.frame.nearest_m;
+        &self.frame
+    }
+
+    /// The primary heading after the last step at or before `t_us` (the oldest kept, or the
+    /// current one, when there is none).
+    fn heading_at(&self, t_us: TimeUs) -> ImuHeading {
+        self.headings
+            .iter()
+            .rev()
+            .find(|(t, _)| *t <= t_us)
+            .or(self.headings.front())
+            .map_or_else(|| self.heading(), |(_, h)| *h)
     }
 
     /// Every estimator's step on the IMU sample `imu`, each timed when `timed`; the results
@@ -112,6 +149,15 @@ impl FusionStage {
             let started = timed.then(Instant::now);
             step.outcome = estimator.on_imu(imu);
             step.elapsed_ns = started.map(|s| s.elapsed().as_nanos() as f64);
+        }
+        let heading = self.heading();
+        self.headings.push_back((imu.t_us, heading));
+        while self
+            .headings
+            .front()
+            .is_some_and(|(t, _)| t + HEADING_HISTORY_US < imu.t_us)
+        {
+            self.headings.pop_front();
         }
     }
 

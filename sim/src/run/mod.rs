@@ -3,7 +3,7 @@
 //! ```text
 //! source (simulated world or capture) ──IMU, UWB, radar samples──► fusion (estimators, ASA)
 //!        ▲                                                              │
-//!        └──────────────── rate commands, heading for the radar ───────┘
+//!        └──────────────────────── rate commands ──────────────────────┘
 //!                  both ──► metrics (error, latency, energy) and observers (files, Rerun)
 //! ```
 //!
@@ -26,6 +26,7 @@ pub mod summary;
 use std::time::Instant;
 
 use feel_fusion::{EstimatorConfig, GyroErrors, TimeUs};
+use feel_sensors::radar::RadarLocalizer;
 
 use crate::scenario::{ControlSource, RADAR_MAX_HZ, Scenario, UWB_MAX_HZ};
 use fusion::FusionStage;
@@ -34,7 +35,7 @@ pub use observer::{EstimateView, ObserveError, Observer, TickView};
 pub use profile::Profile;
 use profile::{Part, Profiler};
 use simulated::{SensorParams, SimulatedSource};
-use source::{Feedback, Source};
+use source::Source;
 use summary::RunSummary;
 
 /// The IMU rate and the fusion rate, Hz (§III-B: the EKF runs with the IMU at 1 kHz).
@@ -108,10 +109,19 @@ pub fn run_with(
         ..EstimatorConfig::default()
     };
     let fixed_rates_hz = (scenario.sensors.uwb_rate_hz, scenario.sensors.radar_rate_hz);
+    let start = scenario.track.start_pose();
+    let radar = RadarLocalizer::new(
+        &params.radar,
+        params.radar_processing,
+        &scenario.world.scene(),
+        start.0,
+        scenario.seed,
+    )?;
     let mut fusion = FusionStage::new(
+        radar,
         &scenario.estimators,
         &config,
-        scenario.track.start_pose(),
+        start,
         scenario.asa,
         fixed_rates_hz,
         calibration_us,
@@ -149,25 +159,23 @@ pub fn run_with(
                 observer.uwb(uwb.arrival_us, &uwb.truth, &uwb.sample)?;
             }
         }
+        profiler.lap(Part::Bookkeeping);
         while let Some(radar) = source.next_radar(t_us) {
-            fusion.on_radar(&radar.sample);
+            let frame = fusion.on_radar(radar.sample);
             metrics.radar_sample();
             for observer in observers.iter_mut() {
-                observer.radar(radar.arrival_us, &radar.truth, &radar.sample)?;
+                observer.radar(radar.arrival_us, &radar.truth, frame)?;
             }
         }
+        profiler.lap(Part::Radar);
         for observer in observers.iter_mut() {
             observer.imu(&now.imu)?;
         }
-        profiler.lap(Part::Bookkeeping);
 
         fusion.step(&now.imu, tick.is_multiple_of(TIME_EVERY_TICKS));
         profiler.lap(Part::Fusion);
         metrics.fused(t_us, fusion.steps());
-        let feedback = Feedback {
-            heading: fusion.heading(),
-        };
-        source.sample(t_us, &feedback, &mut profiler);
+        source.sample(t_us, &mut profiler);
         if let Some((f_uwb, f_radar)) = fusion.adapt(t_us) {
             source.set_rates(f_uwb, f_radar);
         }

@@ -7,14 +7,14 @@ use std::collections::VecDeque;
 use feel_fusion::TimeUs;
 use feel_sensors::imu::{Mpu6050, Mpu6050Params};
 use feel_sensors::power::PowerModel;
-use feel_sensors::radar::{Awr1843, Awr1843Params, RadarFrame};
+use feel_sensors::radar::{Awr1843, Awr1843Params, RadarCloud, RadarProcessingParams};
 use feel_sensors::uwb::{Dwm1001, Dwm1001Params, UwbMeasurement};
 use feel_sensors::{GroundTruth, Scene};
 use nalgebra::{Point2, Vector2};
 
 use super::RunError;
 use super::profile::{Part, Profiler};
-use super::source::{Arrival, Feedback, Now, Source};
+use super::source::{Arrival, Now, Source};
 use crate::angle::wrap_angle;
 use crate::scenario::{Fault, Scenario};
 use crate::vehicle::VehicleSim;
@@ -27,8 +27,10 @@ pub struct SensorParams {
     pub imu: Mpu6050Params,
     /// UWB ranging and the tag's location engine.
     pub uwb: Dwm1001Params,
-    /// The radar and its localization.
+    /// The radar (the part).
     pub radar: Awr1843Params,
+    /// The radar's localization on the host (what our processing chooses).
+    pub radar_processing: RadarProcessingParams,
     /// Sensing power against rates.
     pub power: PowerModel,
 }
@@ -46,7 +48,7 @@ pub struct SimulatedSource {
     uwb_clock: SampleClock,
     radar_clock: SampleClock,
     uwb_in_flight: VecDeque<Arrival<UwbMeasurement>>,
-    radar_in_flight: VecDeque<Arrival<RadarFrame>>,
+    radar_in_flight: VecDeque<Arrival<RadarCloud>>,
     faults: Vec<(TimeUs, FaultAction)>,
     next_fault: usize,
     blind: Vec<(f64, f64)>,
@@ -67,12 +69,11 @@ impl SimulatedSource {
         (uwb_hz, radar_hz): (f64, f64),
     ) -> Result<Self, RunError> {
         let scene = scenario.world.scene();
-        let (start_position, _) = scenario.track.start_pose();
         let vehicle =
             VehicleSim::new(&scenario.drive()).map_err(|e| RunError::Vehicle(e.to_string()))?;
         let imu = Mpu6050::new(params.imu, seed)?;
         let uwb = Dwm1001::new(params.uwb, &scenario.world.anchors, seed)?;
-        let radar = Awr1843::new(params.radar, scene.clone(), start_position, seed)?;
+        let radar = Awr1843::new(params.radar, &scene, seed)?;
         let truth = vehicle.truth();
         Ok(Self {
             vehicle,
@@ -170,11 +171,11 @@ impl Source for SimulatedSource {
         due(&mut self.uwb_in_flight, t_us)
     }
 
-    fn next_radar(&mut self, t_us: TimeUs) -> Option<Arrival<RadarFrame>> {
+    fn next_radar(&mut self, t_us: TimeUs) -> Option<Arrival<RadarCloud>> {
         due(&mut self.radar_in_flight, t_us)
     }
 
-    fn sample(&mut self, t_us: TimeUs, feedback: &Feedback, profiler: &mut Profiler<'_>) {
+    fn sample(&mut self, t_us: TimeUs, profiler: &mut Profiler<'_>) {
         let truth = self.truth;
         if self.uwb_clock.fire(t_us) {
             let measurement = self.uwb.measure(&truth, &self.scene);
@@ -186,11 +187,11 @@ impl Source for SimulatedSource {
         }
         profiler.lap(Part::Uwb);
         if self.radar_clock.fire(t_us) && !self.radar_blind(t_us) {
-            let frame = self.radar.frame(&truth, feedback.heading);
+            let cloud = self.radar.cloud(&truth);
             self.radar_in_flight.push_back(Arrival {
                 arrival_us: t_us + self.radar_latency_us,
                 truth,
-                sample: frame,
+                sample: cloud,
             });
         }
         profiler.lap(Part::Radar);

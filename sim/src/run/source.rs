@@ -1,12 +1,14 @@
 //! The first stage: where samples come from. A [`Source`] yields, tick by tick, the IMU sample
 //! and the UWB and radar samples that have reached the fusion core, each with the instant it
-//! was measured and the instant it arrived; it takes back the rates ASA commands. The
+//! was measured and the instant it arrived; it takes back the rates ASA commands. Radar
+//! samples are point clouds, as a real AWR1843 reports them: their localization belongs to
+//! the fusion stage, so it runs alike on simulated and recorded clouds. The
 //! simulated world ([`super::simulated::SimulatedSource`]) is one source; a recorded capture
 //! is another.
 
 use feel_fusion::{ImuSample, TimeUs};
 use feel_sensors::GroundTruth;
-use feel_sensors::radar::{ImuHeading, RadarFrame};
+use feel_sensors::radar::RadarCloud;
 use feel_sensors::uwb::UwbMeasurement;
 use nalgebra::Point2;
 
@@ -32,13 +34,6 @@ pub struct Now {
     pub imu: ImuSample<f64>,
 }
 
-/// What the fusion stage hands the source after its step.
-#[derive(Clone, Copy, Debug)]
-pub struct Feedback {
-    /// The primary estimator's heading, for the radar's map match.
-    pub heading: ImuHeading,
-}
-
 /// Where the loop's samples come from.
 pub trait Source {
     /// Moves to `t_us` (one tick on from the last call) and returns the truth and the IMU
@@ -52,10 +47,11 @@ pub trait Source {
     ) -> Now;
     /// The next UWB cycle that has arrived by `t_us`, oldest first.
     fn next_uwb(&mut self, t_us: TimeUs) -> Option<Arrival<UwbMeasurement>>;
-    /// The next radar frame that has arrived by `t_us`, oldest first.
-    fn next_radar(&mut self, t_us: TimeUs) -> Option<Arrival<RadarFrame>>;
+    /// The next radar point cloud that has arrived by `t_us`, oldest first (the fusion stage
+    /// localizes it).
+    fn next_radar(&mut self, t_us: TimeUs) -> Option<Arrival<RadarCloud>>;
     /// Takes the UWB and radar samples due at `t_us`, after the fusion step of that tick.
-    fn sample(&mut self, t_us: TimeUs, feedback: &Feedback, profiler: &mut Profiler<'_>);
+    fn sample(&mut self, t_us: TimeUs, profiler: &mut Profiler<'_>);
     /// ASA's rate command: the UWB and radar rates from now on, Hz.
     fn set_rates(&mut self, uwb_hz: f64, radar_hz: f64);
     /// Whether the source has nothing more to give (the vehicle stopped at its track's end).

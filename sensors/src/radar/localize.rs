@@ -1,0 +1,683 @@
+//! The radar's localization on a point cloud: Doppler ego-velocity, the nearest obstacle and
+//! the map match. It reads only what an AWR1843 reports per point (range, azimuth, Doppler,
+//! SNR), so it runs the same on a simulated [`RadarCloud`] and on one from a real radar.
+
+use feel_fusion::RadarFix;
+use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
+use rand::RngExt;
+
+use super::map::{self, Fan, FanCast, RadarMap};
+use super::{
+    Awr1843Params, ImuHeading, NoiseModel, RadarCloud, RadarFrame, RadarPoint, SENSOR, unit_at,
+};
+use crate::error::{SensorError, positive, probability, require};
+use crate::geometry::Scene;
+use crate::rng::{SensorRng, stream};
+
+/// Distance within which a second return must confirm the nearest one before it counts as an
+/// obstacle for ASA, m (five range bins).
+const NEAREST_CONFIRM_M: f64 = 0.2;
+
+/// Parameters of the radar's localization: what our processing chooses, not what the part
+/// does (that is [`Awr1843Params`]). `Default`: the values the simulated office was tuned
+/// with (reasons at each field).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadarProcessingParams {
+    /// Most RANSAC draws for the ego-velocity (it stops early once 90 % of the points agree).
+    pub ransac_iterations: usize,
+    /// RANSAC inlier band on the radial velocity, m/s.
+    pub ransac_threshold_mps: f64,
+    /// Fewest Doppler inliers for an ego-velocity. Three fit the two unknowns with one check
+    /// to spare, and in a sparse frame (a wall close ahead merges into two or three points,
+    /// the rest ghosts and clutter) three chance agreements gave a confident velocity 1 m/s
+    /// off; four leave two checks.
+    pub min_doppler_inliers: usize,
+    /// ICP iterations of the map match.
+    pub icp_iterations: usize,
+    /// ICP gate on a point's distance from its surface in the first iteration, m (halved
+    /// from the second on): farther points are ghosts or objects the map lacks.
+    pub icp_gate_m: f64,
+    /// Widest first-iteration gate, m: after each frame without a fix the gate doubles, up
+    /// to this, so a match that lost track can find the map again.
+    pub recovery_gate_m: f64,
+    /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
+    /// match returns the prior with this σ along directions the map does not constrain.
+    pub prior_sigma_m: f64,
+    /// Map and model error added to every point's σ, m.
+    pub map_sigma_m: f64,
+    /// Fewest matched points for a position fix.
+    pub min_match_points: usize,
+    /// Smallest share of the points offered to the match that it must pair for a fix. In
+    /// the cluttered office a match on track pairs 45–65 % of them (corners, ghosts and
+    /// false alarms make the rest); one that pairs a few has slid off the map, and its fix
+    /// would seed the next frame's prior (e2-race-low: 4 of 51 paired 0.9 m off, and the
+    /// next frames locked 2.8 m off with σ 0.1 m).
+    pub min_match_fraction: f64,
+    /// Velocity variance when the Doppler fit fails, (m/s)².
+    pub unknown_velocity_var_m2ps2: f64,
+}
+
+impl Default for RadarProcessingParams {
+    fn default() -> Self {
+        Self {
+            ransac_iterations: 16,
+            ransac_threshold_mps: 0.12,
+            min_doppler_inliers: 4,
+            icp_iterations: 6,
+            icp_gate_m: 0.5,
+            recovery_gate_m: 2.0,
+            prior_sigma_m: 1.0,
+            map_sigma_m: 0.02,
+            min_match_points: 4,
+            min_match_fraction: 0.3,
+            unknown_velocity_var_m2ps2: 100.0,
+        }
+    }
+}
+
+impl RadarProcessingParams {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SensorError> {
+        for (field, value) in [
+            ("ransac_threshold_mps", self.ransac_threshold_mps),
+            ("icp_gate_m", self.icp_gate_m),
+            ("recovery_gate_m", self.recovery_gate_m),
+            ("prior_sigma_m", self.prior_sigma_m),
+            ("map_sigma_m", self.map_sigma_m),
+            (
+                "unknown_velocity_var_m2ps2",
+                self.unknown_velocity_var_m2ps2,
+            ),
+        ] {
+            positive(SENSOR, field, value)?;
+        }
+        probability(SENSOR, "min_match_fraction", self.min_match_fraction)?;
+        require(
+            self.min_match_points >= 2,
+            SENSOR,
+            "min_match_points",
+            self.min_match_points as f64,
+            "at least 2",
+        )?;
+        require(
+            self.min_doppler_inliers >= 3,
+            SENSOR,
+            "min_doppler_inliers",
+            self.min_doppler_inliers as f64,
+            "at least 3",
+        )?;
+        require(
+            self.icp_iterations >= 1,
+            SENSOR,
+            "icp_iterations",
+            self.icp_iterations as f64,
+            "at least 1",
+        )?;
+        require(
+            self.ransac_iterations >= 1,
+            SENSOR,
+            "ransac_iterations",
+            self.ransac_iterations as f64,
+            "at least 1",
+        )
+    }
+}
+
+/// Per-point noise of a detection, for the map match's weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct PointNoise {
+    /// Range variance, m².
+    pub(super) range_var_m2: f64,
+    /// Azimuth variance, rad².
+    pub(super) azimuth_var_rad2: f64,
+}
+
+impl PointNoise {
+    /// The noise of a point the radar reports with linear SNR `snr` at an azimuth whose
+    /// cosine is `cos_azimuth`, from the part's documented model `model` (see
+    /// [`NoiseModel`]). The host cannot tell ghosts and clutter from surfaces: one model for
+    /// all. A missing (NaN) or non-positive SNR counts as the smallest positive one, so the
+    /// point keeps no weight in the match.
+    #[inline]
+    pub(super) fn of(model: &NoiseModel, snr: f64, cos_azimuth: f64) -> Self {
+        let inv_sqrt_snr = 1.0 / snr.max(f64::MIN_POSITIVE).sqrt();
+        Self {
+            range_var_m2: model.range_var_m2(model.range_sigma_m(inv_sqrt_snr)),
+            azimuth_var_rad2: model
+                .azimuth_var_rad2(model.azimuth_crlb2(cos_azimuth), inv_sqrt_snr),
+        }
+    }
+}
+
+/// A map surface as the match sees it along one ray: a point on it, m, its unit normal, and
+/// how far the same surface goes on either side.
+#[derive(Clone, Copy, Debug)]
+struct SurfaceLine {
+    point: Vector2<f64>,
+    normal: Vector2<f64>,
+    /// Whether this ray and both neighbours meet this one surface (the fan's own edge does
+    /// not count): no pairing without.
+    interior: bool,
+    /// Rays on each side (the fewer of the two) to a corner, where the surface meets another
+    /// at nearly the same depth (an occlusion edge, where the depth jumps by a gate or more,
+    /// does not count: the gate refuses points paired across it).
+    corner_clearance: u16,
+    /// Whether the surface curves here (a disc: the neighbours' normals differ).
+    curved: bool,
+}
+
+/// How many σ of a point's azimuth noise the surface under its ray must extend on both sides
+/// before the match pairs it (see [`SurfaceCache::pair`]).
+const PAIRING_SIGMAS: f64 = 2.0;
+
+/// The fan cast from `origin` at `heading_rad` for the match's association, one
+/// [`SurfaceLine`] per ray. It is reused while the estimate stays within
+/// [`SurfaceCache::REUSE_M`] and [`SurfaceCache::REUSE_RAD`] of where it was cast: a point is
+/// then paired through its bearing from `origin`, so only occlusion edges move, by millimetres.
+#[derive(Clone, Debug)]
+struct SurfaceCache {
+    origin: Vector2<f64>,
+    heading_rad: f64,
+    /// Whether the lines were ever cast.
+    valid: bool,
+    /// Largest depth step between two surfaces that still makes a corner, m (the match's
+    /// first gate).
+    corner_depth_m: f64,
+    cast: FanCast,
+    lines: Vec<SurfaceLine>,
+}
+
+impl SurfaceCache {
+    /// Largest move of the estimate before the fan is recast, m.
+    const REUSE_M: f64 = 0.05;
+    /// Largest turn before the fan is recast, rad (2°: the fan's edges still cover the view).
+    const REUSE_RAD: f64 = 0.035;
+
+    fn new(rays: usize, corner_depth_m: f64) -> Self {
+        Self {
+            corner_depth_m,
+            origin: Vector2::zeros(),
+            heading_rad: 0.0,
+            valid: false,
+            cast: FanCast::new(rays),
+            lines: vec![
+                SurfaceLine {
+                    point: Vector2::zeros(),
+                    normal: Vector2::zeros(),
+                    interior: false,
+                    corner_clearance: 0,
+                    curved: false,
+                };
+                rays
+            ],
+        }
+    }
+
+    /// Whether the cached cast still serves an estimate at `x`, `heading_rad`.
+    fn covers(&self, x: Vector2<f64>, heading_rad: f64) -> bool {
+        self.valid
+            && (x - self.origin).norm_squared() < Self::REUSE_M * Self::REUSE_M
+            && map::wrap_angle(heading_rad - self.heading_rad).abs() < Self::REUSE_RAD
+    }
+
+    /// Casts the fan of `ray_dirs` (sensor frame) from `x` at `heading_rad`.
+    fn cast(
+        &mut self,
+        map: &RadarMap,
+        fan: &Fan,
+        ray_dirs: &[Vector2<f64>],
+        max_range_m: f64,
+        x: Vector2<f64>,
+        heading_rad: f64,
+    ) {
+        self.cast.cast(
+            map,
+            fan,
+            ray_dirs,
+            Point2::from(x),
+            heading_rad,
+            max_range_m,
+        );
+        let hits = &self.cast.hits;
+        let last = hits.len() - 1;
+        for (j, (line, (hit, d))) in self
+            .lines
+            .iter_mut()
+            .zip(hits.iter().zip(&self.cast.dirs))
+            .enumerate()
+        {
+            let neighbours = [&hits[j.saturating_sub(1)], &hits[(j + 1).min(last)]];
+            *line = SurfaceLine {
+                point: x + d * hit.distance_m.min(max_range_m),
+                normal: hit.normal,
+                interior: hit.surface != u32::MAX
+                    && neighbours.iter().all(|n| n.surface == hit.surface),
+                corner_clearance: 0,
+                curved: neighbours.iter().any(|n| n.normal != hit.normal),
+            };
+        }
+        // Rays to the nearest corner, counted from the left, then capped from the right.
+        let corner_depth_m = self.corner_depth_m;
+        let step = |run: u16, j: usize, k: usize| {
+            let (a, b) = (&hits[j], &hits[k]);
+            if a.surface == b.surface {
+                run.saturating_add(1)
+            } else if (a.distance_m - b.distance_m).abs() < corner_depth_m {
+                0 // a corner
+            } else {
+                u16::MAX // an occlusion edge, or a ray that meets nothing (infinite distance)
+            }
+        };
+        let mut run = u16::MAX; // the fan's edge is no corner
+        for j in 1..=last {
+            run = step(run, j, j - 1);
+            self.lines[j].corner_clearance = run;
+        }
+        self.lines[0].corner_clearance = u16::MAX;
+        let mut run = u16::MAX;
+        for j in (0..last).rev() {
+            run = step(run, j, j + 1);
+            self.lines[j].corner_clearance = self.lines[j].corner_clearance.min(run);
+        }
+        (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
+    }
+
+    /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
+    /// (normal, signed distance m): that of the ray through it (seen from `origin`), or on
+    /// a disc the nearest of that ray's and its neighbours' tangent lines. `None`: outside
+    /// the fan, nothing there, a ray beside an edge, or one within [`PAIRING_SIGMAS`] σ of a
+    /// corner. There the point could lie on either surface, and pairing it with the one the
+    /// estimate favours only reinforces the estimate's error: with one ray of margin, end-wall
+    /// points a few σ of azimuth noise from a corner were paired with the side wall as the
+    /// side walls left the fan, and gave fixes 0.3 m off across the room with σ 0.06 m.
+    fn pair(
+        &self,
+        fan: &Fan,
+        world: Vector2<f64>,
+        azimuth_sigma_rad: f64,
+    ) -> Option<(Vector2<f64>, f64)> {
+        // In the cast's sensor frame, where the bearing needs no wrapping.
+        let rel = self
+            .cast
+            .rot
+            .inverse_transform_vector(&(world - self.origin));
+        let bearing = map::fast_atan2(rel.y, rel.x);
+        // The nearest ray (rounded by truncation of a non-negative value).
+        let index = fan.index(bearing) + 0.5;
+        if !(0.0..fan.rays as f64).contains(&index) {
+            return None;
+        }
+        let j = index as usize;
+        let line = &self.lines[j];
+        if !line.interior
+            || f64::from(line.corner_clearance)
+                < PAIRING_SIGMAS * azimuth_sigma_rad * fan.rays_per_rad
+        {
+            return None;
+        }
+        let distance = |l: &SurfaceLine| (l.normal, l.normal.dot(&(world - l.point)));
+        if line.curved {
+            self.lines[j.saturating_sub(1)..=(j + 1).min(fan.rays - 1)]
+                .iter()
+                .map(distance)
+                .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        } else {
+            Some(distance(line))
+        }
+    }
+}
+
+/// The radar's localization: Doppler ego-velocity, ASA's nearest obstacle and the match of
+/// each point cloud against the map, for clouds from [`super::Awr1843::cloud`] or a real
+/// AWR1843.
+#[derive(Clone, Debug)]
+pub struct RadarLocalizer {
+    /// The part that measured the clouds: field of view, range, bins, noise model, latency.
+    part: Awr1843Params,
+    p: RadarProcessingParams,
+    /// The part's measurement noise, for the points' weights.
+    model: NoiseModel,
+    /// RANSAC's draws.
+    rng: SensorRng,
+    map: RadarMap,
+    fan: Fan,
+    /// Sensor-frame unit direction of every ray of the match's fan.
+    ray_dirs: Vec<Vector2<f64>>,
+    /// The surfaces the match pairs points with.
+    surfaces: SurfaceCache,
+    // Per-frame scratch.
+    /// Unit direction of every point in the sensor frame, and which are Doppler inliers.
+    point_dirs: Vec<Vector2<f64>>,
+    inliers: Vec<bool>,
+    /// Every point's noise.
+    point_noise: Vec<PointNoise>,
+    /// (normal, residual m, variance m²) of every pair of the match's last iteration.
+    pairs: Vec<(Vector2<f64>, f64, f64)>,
+    /// Prior: time, µs, position, velocity (world frame).
+    prior: (u64, Vector2<f64>, Vector2<f64>),
+    /// Frames in a row without a position fix (widens the match's gate).
+    frames_lost: u32,
+}
+
+impl RadarLocalizer {
+    /// The localization of clouds from the radar `part` against `map`, starting at
+    /// `start_position_m` (m, world frame); RANSAC draws from the stream
+    /// `"radar-processing"` of `seed`. The match casts its own fan over the part's rays and
+    /// field of view.
+    pub fn new(
+        part: &Awr1843Params,
+        p: RadarProcessingParams,
+        map: &Scene,
+        start_position_m: Point2<f64>,
+        seed: u64,
+    ) -> Result<Self, SensorError> {
+        part.validate()?;
+        p.validate()?;
+        require(
+            start_position_m.x.is_finite() && start_position_m.y.is_finite(),
+            SENSOR,
+            "start_position_m",
+            start_position_m.x + start_position_m.y,
+            "finite coordinates",
+        )?;
+        let fan = Fan::new(part.half_fov_deg.to_radians(), part.rays);
+        Ok(Self {
+            model: NoiseModel::new(part),
+            rng: stream(seed, "radar-processing"),
+            map: RadarMap::new(map),
+            ray_dirs: fan.directions(),
+            fan,
+            surfaces: SurfaceCache::new(part.rays, p.icp_gate_m),
+            point_dirs: Vec::new(),
+            inliers: Vec::new(),
+            point_noise: Vec::new(),
+            pairs: Vec::new(),
+            prior: (0, start_position_m.coords, Vector2::zeros()),
+            frames_lost: 0,
+            part: *part,
+            p,
+        })
+    }
+
+    /// The noise the match gives `point` (see [`PointNoise::of`]).
+    #[cfg(test)]
+    pub(super) fn point_noise(&self, point: &RadarPoint) -> PointNoise {
+        PointNoise::of(&self.model, point.snr, unit_at(point.azimuth_rad).x)
+    }
+
+    /// Ego-velocity, map match and nearest distance for `cloud`, with the IMU's heading
+    /// `heading`.
+    ///
+    /// Ego-velocity: static points obey `v_r,i = −(v_x cos φ_i + v_y sin φ_i)` (sensor frame);
+    /// RANSAC over point pairs rejects clutter, least squares over the inliers gives `v` and its
+    /// covariance, rotated to the world with `heading`. Position: the prior (previous fix
+    /// propagated with the velocity) is refined by point-to-surface ICP over the inliers with the
+    /// heading fixed to the IMU's (see `match_map`), each point weighted by the noise the part's
+    /// documented model gives its reported SNR and azimuth φ (range variance (0.551·Δr/√SNR)² +
+    /// Δr²/12, azimuth variance floor² + (0.551·res/max(cos φ, 0.2))²/SNR, from [`Awr1843Params`];
+    /// ghosts and clutter alike); the covariance is the inverse of the match's information plus the
+    /// prior's weak `prior_sigma_m`, so directions the map does not constrain (a bare corridor's
+    /// axis, a lone end wall's width) come back with variance ≈ prior_sigma_m², plus the heading's
+    /// share. Nearest: the range of the nearest inlier point a second one confirms (see `nearest`).
+    /// The fix is stamped `cloud.t_us` (measurement) and `cloud.t_us` + the part's `latency_us`
+    /// (available).
+    pub fn process(&mut self, cloud: RadarCloud, heading: ImuHeading) -> RadarFrame {
+        let RadarCloud { t_us, points } = cloud;
+        let rot = Rotation2::new(heading.rad);
+        let (mut dirs, mut inliers) = (
+            core::mem::take(&mut self.point_dirs),
+            core::mem::take(&mut self.inliers),
+        );
+        dirs.clear();
+        dirs.extend(points.iter().map(|p| unit_at(p.azimuth_rad)));
+        self.point_noise.clear();
+        self.point_noise.extend(
+            points
+                .iter()
+                .zip(&dirs)
+                .map(|(p, d)| PointNoise::of(&self.model, p.snr, d.x)),
+        );
+        let (velocity, velocity_cov) =
+            if let Some((v, c)) = self.ego_velocity(&points, &dirs, &mut inliers) {
+                let r = rot.matrix();
+                (Some(rot * v), r * c * r.transpose())
+            } else {
+                // Without a velocity no point can be told static: every one is used.
+                inliers.fill(true);
+                (
+                    None,
+                    Matrix2::identity() * self.p.unknown_velocity_var_m2ps2,
+                )
+            };
+        let nearest_m = Self::nearest(&points, &dirs, &inliers);
+
+        let (t0, p0, v0) = self.prior;
+        let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
+        let prior = p0 + velocity.unwrap_or(v0) * dt;
+        let matched = self.match_map(prior, heading, &rot, &points, &dirs, &inliers);
+        (self.point_dirs, self.inliers) = (dirs, inliers);
+        self.frames_lost = if matched.is_some() {
+            0
+        } else {
+            self.frames_lost.saturating_add(1)
+        };
+        let v_world = velocity.unwrap_or(v0);
+        let position = matched.map_or(prior, |(x, _)| x);
+        self.prior = (t_us, position, v_world);
+        let fix = matched.map(|(x, cov)| RadarFix {
+            t_us: t_us + self.part.latency_us,
+            t_meas_us: t_us,
+            position_m: x,
+            velocity_mps: v_world,
+            position_var_m2: Vector2::new(cov[(0, 0)], cov[(1, 1)]),
+            velocity_var_m2ps2: Vector2::new(velocity_cov[(0, 0)], velocity_cov[(1, 1)]),
+        });
+        RadarFrame {
+            points,
+            fix,
+            nearest_m,
+            position_cov_m2: matched.map(|(_, c)| c),
+            velocity_mps: velocity,
+        }
+    }
+
+    /// Ego-velocity by RANSAC + least squares: `(v, covariance)` in the sensor frame and the
+    /// inlier mask in `inliers` (one entry per point); `None`, and the mask undefined, with
+    /// fewer than `min_doppler_inliers` consistent points.
+    fn ego_velocity(
+        &mut self,
+        points: &[RadarPoint],
+        dirs: &[Vector2<f64>],
+        inliers: &mut Vec<bool>,
+    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        let n = points.len();
+        inliers.clear();
+        inliers.resize(n, true);
+        if n < self.p.min_doppler_inliers {
+            return None;
+        }
+        let thr = self.p.ransac_threshold_mps;
+        let count = |v: Vector2<f64>| {
+            dirs.iter()
+                .zip(points)
+                .filter(|(u, p)| (p.radial_mps + u.dot(&v)).abs() <= thr)
+                .count()
+        };
+        let mut best = (0, Vector2::zeros());
+        for _ in 0..self.p.ransac_iterations {
+            let i = self.rng.random_range(0..n);
+            let j = (i + 1 + self.rng.random_range(0..n - 1)) % n;
+            let a = Matrix2::from_rows(&[dirs[i].transpose(), dirs[j].transpose()]);
+            if a.determinant().abs() < 0.1 {
+                continue; // the two directions are too close to separate v_x from v_y
+            }
+            let Some(inv) = a.try_inverse() else { continue };
+            let v = -(inv * Vector2::new(points[i].radial_mps, points[j].radial_mps));
+            let c = count(v);
+            if c > best.0 {
+                best = (c, v);
+                // Adaptive stop (Fischler & Bolles): a pair agreeing with ≥ 90 % of the points
+                // is an all-inlier pair; the least-squares refit below polishes it.
+                if 10 * c >= 9 * n {
+                    break;
+                }
+            }
+        }
+        for ((k, u), p) in inliers.iter_mut().zip(dirs).zip(points) {
+            *k = (p.radial_mps + u.dot(&best.1)).abs() <= thr;
+        }
+        let (mut ata, mut atb, mut m) = (Matrix2::zeros(), Vector2::zeros(), 0usize);
+        for ((u, p), _) in dirs
+            .iter()
+            .zip(points)
+            .zip(inliers.iter())
+            .filter(|(_, k)| **k)
+        {
+            ata += u * u.transpose();
+            atb -= u * p.radial_mps;
+            m += 1;
+        }
+        if m < self.p.min_doppler_inliers {
+            return None;
+        }
+        let inv = ata.try_inverse()?;
+        let v = inv * atb;
+        let rss: f64 = dirs
+            .iter()
+            .zip(points)
+            .zip(inliers.iter())
+            .filter(|(_, k)| **k)
+            .map(|((u, p), _)| (p.radial_mps + u.dot(&v)).powi(2))
+            .sum();
+        // Residual variance, at least the Doppler-bin quantization variance Δv²/12.
+        let s2 =
+            (rss / (m - 2).max(1) as f64).max(self.part.velocity_resolution_mps.powi(2) / 12.0);
+        Some((v, inv * s2))
+    }
+
+    /// ASA's d: the range of the nearest Doppler inlier that a second inlier confirms within
+    /// [`NEAREST_CONFIRM_M`]. Surfaces give clusters of returns; a lone false alarm that
+    /// happens to pass the Doppler test (about 1 in 20 at rest) is no obstacle.
+    fn nearest(points: &[RadarPoint], dirs: &[Vector2<f64>], inliers: &[bool]) -> Option<f64> {
+        let at = |i: usize| dirs[i] * points[i].range_m;
+        let mut floor_m = f64::NEG_INFINITY;
+        loop {
+            // The nearest inlier beyond the ones already refused (ties: the first).
+            let (i, range_m) = (0..points.len())
+                .filter(|&i| inliers[i] && points[i].range_m > floor_m)
+                .map(|i| (i, points[i].range_m))
+                .min_by(|a, b| a.1.total_cmp(&b.1))?;
+            let confirmed = (0..points.len()).any(|k| {
+                k != i && inliers[k] && (at(k) - at(i)).norm_squared() < NEAREST_CONFIRM_M.powi(2)
+            });
+            if confirmed {
+                return Some(range_m);
+            }
+            floor_m = range_m;
+        }
+    }
+
+    /// Point-to-surface ICP of the translation with the heading fixed, from `prior`, over
+    /// the points marked in `use_point`; returns the position and its covariance, `None` with
+    /// too few pairs.
+    ///
+    /// Projective association: each point is paired with the surface its own ray meets when
+    /// the fan is cast from the estimate (see [`SurfaceCache::pair`]). Pairing by the nearest
+    /// surface instead takes end-wall points near a corner for side-wall points once the side
+    /// wall is out of view, and pulls the fix across. A point farther from its surface than
+    /// the gate is a multipath ghost (beyond it) or an object the map lacks (short of it) and
+    /// is left out. Each iteration solves the linear point-to-line problem exactly; iterations
+    /// go on while the estimate still moves by 1 cm or more, with the fan recast whenever the
+    /// estimate leaves the reach of the cached cast.
+    fn match_map(
+        &mut self,
+        prior: Vector2<f64>,
+        heading: ImuHeading,
+        rot: &Rotation2<f64>,
+        points: &[RadarPoint],
+        dirs: &[Vector2<f64>],
+        use_point: &[bool],
+    ) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
+        let offered = use_point.iter().filter(|u| **u).count();
+        let min_pairs = self
+            .p
+            .min_match_points
+            .max((self.p.min_match_fraction * offered as f64).ceil() as usize);
+        let map_var = self.p.map_sigma_m.powi(2);
+        let heading_var = heading.sigma_rad * heading.sigma_rad;
+        let heading = heading.rad;
+        let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
+            .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
+        let mut x = prior;
+        let mut result = None;
+        for _ in 0..self.p.icp_iterations {
+            if !self.surfaces.covers(x, heading) {
+                self.surfaces.cast(
+                    &self.map,
+                    &self.fan,
+                    &self.ray_dirs,
+                    self.part.max_range_m,
+                    x,
+                    heading,
+                );
+            }
+            // Information, gradient and the residuals' sensitivity to the heading.
+            let (mut info, mut grad, mut tilt) =
+                (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
+            self.pairs.clear();
+            for (((p, noise), d), _) in points
+                .iter()
+                .zip(&self.point_noise)
+                .zip(dirs)
+                .zip(use_point)
+                .filter(|(_, u)| **u)
+            {
+                let radial = rot * d;
+                let offset = radial * p.range_m;
+                let Some((n, e)) =
+                    self.surfaces
+                        .pair(&self.fan, x + offset, noise.azimuth_var_rad2.sqrt())
+                else {
+                    continue;
+                };
+                if e.abs() > gate {
+                    continue;
+                }
+                let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
+                let var = n.dot(&radial).powi(2) * noise.range_var_m2
+                    + cross_n * cross_n * p.range_m * p.range_m * noise.azimuth_var_rad2
+                    + map_var;
+                info += n * n.transpose() / var;
+                grad += n * (e / var);
+                // d e / d heading = n · (offset turned by 90°).
+                tilt += n * (n.dot(&Vector2::new(-offset.y, offset.x)) / var);
+                self.pairs.push((n, e, var));
+            }
+            let cov = (info + prior_info).try_inverse()?;
+            let step = -(cov * (grad + prior_info * (x - prior)));
+            x += step;
+            let m = self.pairs.len();
+            result = (m >= min_pairs).then(|| {
+                let chi2: f64 = self
+                    .pairs
+                    .iter()
+                    .map(|(n, e, var)| (e + n.dot(&step)).powi(2) / var)
+                    .sum();
+                // Inflated by the normalized residual when the model is optimistic; the
+                // heading's share: the solution moves by −cov·tilt per radian of heading.
+                let turn = cov * tilt;
+                (
+                    x,
+                    cov * (chi2 / (m.saturating_sub(2).max(1)) as f64).max(1.0)
+                        + turn * turn.transpose() * heading_var,
+                )
+            });
+            if step.norm_squared() < 1e-4 {
+                break;
+            }
+            gate = (0.5 * gate).max(0.5 * self.p.icp_gate_m);
+        }
+        result
+    }
+}
