@@ -21,7 +21,7 @@ use rand::RngExt;
 use rand_distr::StandardNormal;
 
 use crate::error::{SensorError, non_negative, positive, require};
-use crate::rng::{SensorRng, stream};
+use crate::rng::{Draws, Keyed, OBJECT};
 use crate::truth::GroundTruth;
 
 /// Standard gravity, m/s² (the MPU6050's "g").
@@ -243,7 +243,7 @@ impl Channel {
         phi: f64,
         advance_bias: bool,
         prime: bool,
-        rng: &mut SensorRng,
+        rng: &mut Draws,
     ) -> f64 {
         if advance_bias {
             let n_gm: f64 = rng.sample(StandardNormal);
@@ -277,7 +277,8 @@ fn extra_delay(delay_ms: f64, alpha: f64, fs: f64) -> usize {
 /// A simulated MPU6050 (accelerometer x, y and gyro z).
 #[derive(Clone, Debug)]
 pub struct Mpu6050 {
-    rng: SensorRng,
+    /// Its random stream: turn-on errors keyed by [`OBJECT`], noise by the sample's instant.
+    keyed: Keyed,
     /// Scale factor and cross-axis coupling of the accelerometer, `a_meas = M a`.
     accel_matrix: Matrix2<f64>,
     /// Scale factor of the gyro.
@@ -307,7 +308,8 @@ impl Mpu6050 {
     /// `"imu"` of `seed`.
     pub fn new(p: Mpu6050Params, seed: u64) -> Result<Self, SensorError> {
         p.validate()?;
-        let mut rng = stream(seed, "imu");
+        let keyed = Keyed::new(seed, "imu");
+        let mut rng = keyed.draws(OBJECT, 0);
         let mut sym = |bound: f64| bound * (2.0 * rng.random::<f64>() - 1.0);
         let g = STANDARD_GRAVITY_MPS2;
         let deg = core::f64::consts::PI / 180.0;
@@ -348,7 +350,7 @@ impl Mpu6050 {
             fs,
         );
         Ok(Self {
-            rng,
+            keyed,
             accel_matrix,
             gyro_scale,
             accel_bias,
@@ -377,7 +379,8 @@ impl Mpu6050 {
         let prime = !self.primed;
         self.since_bias_step = (self.since_bias_step + 1) % GM_DECIMATION;
         let adv = self.since_bias_step == 0;
-        let rng = &mut self.rng;
+        // The noise of this instant (and the bias increment when one is due at it).
+        let rng = &mut self.keyed.draws(truth.t_us, 0);
         let filtered = [
             cx.step(a.x, phi, adv, prime, rng),
             cy.step(a.y, phi, adv, prime, rng),

@@ -14,7 +14,7 @@ use rand_distr::{Exp1, StandardNormal};
 
 use crate::error::{SensorError, non_negative, positive, probability, require};
 use crate::geometry::Geometry;
-use crate::rng::{SensorRng, stream};
+use crate::rng::{Keyed, OBJECT};
 use crate::truth::GroundTruth;
 
 const SENSOR: &str = "dwm1001";
@@ -197,7 +197,9 @@ pub struct UwbMeasurement {
 #[derive(Clone, Debug)]
 pub struct Dwm1001 {
     p: Dwm1001Params,
-    rng: SensorRng,
+    /// Its random stream: clock offsets keyed by [`OBJECT`] and anchor, a cycle's noise by its
+    /// instant and anchor.
+    keyed: Keyed,
     anchors: Vec<Point2<f64>>,
     enabled: Vec<bool>,
     extra_bias_m: Vec<f64>,
@@ -227,17 +229,17 @@ impl Dwm1001 {
                 "finite coordinates",
             )?;
         }
-        let mut rng = stream(seed, "uwb");
-        let clock_bias_m = anchors
-            .iter()
-            .map(|_| {
-                let e = p.clock_offset_ppm * 1e-6 * (2.0 * rng.random::<f64>() - 1.0);
+        let keyed = Keyed::new(seed, "uwb");
+        let clock_bias_m = (0..anchors.len())
+            .map(|i| {
+                let u: f64 = keyed.draws(OBJECT, i as u64).random();
+                let e = p.clock_offset_ppm * 1e-6 * (2.0 * u - 1.0);
                 0.5 * SPEED_OF_LIGHT_MPS * p.reply_time_us * 1e-6 * e
             })
             .collect();
         Ok(Self {
             p,
-            rng,
+            keyed,
             anchors: anchors.to_vec(),
             enabled: vec![true; anchors.len()],
             extra_bias_m: vec![0.0; anchors.len()],
@@ -280,12 +282,13 @@ impl Dwm1001 {
         let tag = truth.position_m;
         let mut ranges = Vec::with_capacity(self.anchors.len());
         for (i, &anchor) in self.anchors.iter().enumerate() {
-            // Every anchor draws the same numbers whether or not it is enabled, so an outage
-            // does not shift the other anchors' noise.
+            // This anchor's draws at this instant: the same whatever the rate, the other
+            // anchors or an outage.
+            let rng = &mut self.keyed.draws(truth.t_us, i as u64);
             let (n_range, n_gap, u_drop): (f64, f64, f64) = (
-                self.rng.sample(StandardNormal),
-                self.rng.sample(StandardNormal),
-                self.rng.random(),
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+                rng.random(),
             );
             let d = (anchor - tag).norm();
             let (mut bias, mut var, mut keep, mut atten, mut crossed) = (
@@ -295,7 +298,6 @@ impl Dwm1001 {
                 0.0,
                 false,
             );
-            let rng = &mut self.rng;
             geometry.crossings(anchor, tag, &mut |material, thickness_m| {
                 let props = material.props();
                 // Per-crossing numbers refer to the nominal thickness; a shorter chord (a

@@ -12,7 +12,7 @@ use super::{
 };
 use crate::error::{SensorError, positive, probability, require};
 use crate::geometry::Scene;
-use crate::rng::{SensorRng, stream};
+use crate::rng::{Draws, Keyed};
 
 /// Distance within which a second return must confirm the nearest one before it counts as an
 /// obstacle for ASA, m (five range bins).
@@ -337,8 +337,10 @@ pub struct RadarLocalizer {
     p: RadarProcessingParams,
     /// The part's measurement noise, for the points' weights.
     model: NoiseModel,
-    /// RANSAC's draws.
-    rng: SensorRng,
+    /// Its random stream: RANSAC's draws keyed by the cloud's instant.
+    keyed: Keyed,
+    /// RANSAC's draws for the cloud being processed.
+    rng: Draws,
     map: RadarMap,
     fan: Fan,
     /// Sensor-frame unit direction of every ray of the match's fan.
@@ -383,7 +385,8 @@ impl RadarLocalizer {
         let fan = Fan::new(part.half_fov_deg.to_radians(), part.rays);
         Ok(Self {
             model: NoiseModel::new(part),
-            rng: stream(seed, "radar-processing"),
+            rng: Keyed::new(seed, "radar-processing").draws(0, 0),
+            keyed: Keyed::new(seed, "radar-processing"),
             map: RadarMap::new(map),
             ray_dirs: fan.directions(),
             fan,
@@ -423,6 +426,7 @@ impl RadarLocalizer {
     /// (available).
     pub fn process(&mut self, cloud: RadarCloud, heading: ImuHeading) -> RadarFrame {
         let RadarCloud { t_us, points } = cloud;
+        self.rng = self.keyed.draws(t_us, 0);
         let rot = Rotation2::new(heading.rad);
         let (mut dirs, mut inliers) = (
             core::mem::take(&mut self.point_dirs),

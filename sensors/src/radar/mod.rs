@@ -29,7 +29,7 @@ use rand_distr::{Exp1, StandardNormal};
 
 use crate::error::{SensorError, non_negative, positive, probability, require};
 use crate::geometry::{Material, Scene};
-use crate::rng::{SensorRng, stream};
+use crate::rng::{Draws, Keyed};
 use crate::truth::GroundTruth;
 use map::{Fan, FanCast, FanHit, RadarMap, floor};
 
@@ -324,11 +324,18 @@ fn powi_cold(x: f64, n: i32) -> f64 {
     x.powi(n)
 }
 
+/// The key item of a frame's clutter draws (the rays take 0..rays).
+const CLUTTER_ITEM: u64 = u64::MAX;
+
 /// A simulated AWR1843: the point clouds it reports in a world.
 #[derive(Clone, Debug)]
 pub struct Awr1843 {
     p: Awr1843Params,
-    rng: SensorRng,
+    /// Its random stream: each ray's draws keyed by the frame's instant and the ray, the
+    /// clutter's by the instant and [`CLUTTER_ITEM`].
+    keyed: Keyed,
+    /// The draws of the ray (or the clutter) being synthesised.
+    rng: Draws,
     map: RadarMap,
     fan: Fan,
     /// Sensor-frame unit direction of every ray.
@@ -359,8 +366,10 @@ impl Awr1843 {
         let azimuth_crlb2 = ray_dirs.iter().map(|d| model.azimuth_crlb2(d.x)).collect();
         let reflectivity =
             Material::ALL.map(|m| 10f64.powf(m.props().radar_reflectivity_db / 10.0));
+        let keyed = Keyed::new(seed, "radar");
         Ok(Self {
-            rng: stream(seed, "radar"),
+            rng: keyed.draws(0, 0),
+            keyed,
             map: RadarMap::new(world),
             fan,
             ray_dirs,
@@ -457,6 +466,8 @@ impl Awr1843 {
             if hit.distance_m.is_infinite() {
                 continue;
             }
+            // This ray's detection, noise and ghost at this instant, whatever the frame rate.
+            self.rng = self.keyed.draws(truth.t_us, j as u64);
             let d = self.returns.dirs[j];
             let cos_inc = hit.normal.dot(&d).abs();
             let snr = self.snr(hit.material, hit.distance_m, cos_inc);
@@ -496,6 +507,7 @@ impl Awr1843 {
             }
             self.ghost(origin, d, hit, cos_inc, j, radial, &mut points);
         }
+        self.rng = self.keyed.draws(truth.t_us, CLUTTER_ITEM);
         self.clutter(&mut points);
         RadarCloud {
             t_us: truth.t_us,

@@ -9,6 +9,7 @@ mod load_robust;
 mod paper_real;
 mod paper_report;
 mod record_rrd_verify;
+mod run_common_random;
 mod run_faults;
 mod run_fusion_stage;
 mod run_scenarios;
