@@ -215,7 +215,7 @@ fn point(path: &Path, field: &str, p: Xy) -> Result<Point2<f64>, LoadError> {
     }
 }
 
-fn validate_track(path: &Path, spec: TrackSpec) -> Result<Track, LoadError> {
+fn validate_track(path: &Path, spec: TrackSpec, corner_radius_m: f64) -> Result<Track, LoadError> {
     Ok(match spec {
         TrackSpec::Straight { from, to } => {
             let (a, b) = (
@@ -266,6 +266,7 @@ fn validate_track(path: &Path, spec: TrackSpec) -> Result<Track, LoadError> {
             Track::Path {
                 points: pts,
                 closed,
+                corner_radius_m,
             }
         }
     })
@@ -490,7 +491,8 @@ fn load_named_world(path: &Path, written: &str) -> Result<World, LoadError> {
 
 fn validate_scenario(path: &Path, spec: ScenarioSpec) -> Result<Scenario, LoadError> {
     let world = load_named_world(path, &spec.world)?;
-    let track = validate_track(path, spec.track)?;
+    let corner_radius_m = positive(path, "corner_radius_m", spec.corner_radius_m)?;
+    let track = validate_track(path, spec.track, corner_radius_m)?;
     let speed_kmh = positive(path, "speed_kmh", spec.speed_kmh)?;
     if speed_kmh > MAX_SPEED_KMH {
         return Err(invalid(
@@ -606,23 +608,12 @@ fn check_track_in_world(
         "allowed: inside the room of world \"{}\", [0, {}] × [0, {}] m",
         world.name, world.size_m.0, world.size_m.1
     );
-    // The room is convex: a track is inside when its lines' ends and its arcs' extreme
-    // points are (for the oval's half circles the circle's four axis points; the one not on
-    // the bend lies inside the oval).
+    // The room is convex: a track is inside when its lines' ends and its arcs' ends and
+    // extreme points are (a corner's fillet: its ends and the axis points it passes).
     let outside = track
         .pieces()
-        .into_iter()
-        .flat_map(|piece| match piece {
-            Piece::Line { a, b } => [a, b, a, b],
-            Piece::Arc {
-                center, radius_m, ..
-            } => [
-                center + Vector2::new(radius_m, 0.0),
-                center + Vector2::new(0.0, radius_m),
-                center + Vector2::new(0.0, -radius_m),
-                center + Vector2::new(-radius_m, 0.0),
-            ],
-        })
+        .iter()
+        .flat_map(Piece::extreme_points)
         .find(|p| !world.contains(*p));
     if let Some(p) = outside {
         return Err(invalid(

@@ -50,6 +50,10 @@ pub struct ScenarioSpec {
     /// Standstill before driving, s (default 1).
     #[serde(default = "default_calibration_s")]
     pub calibration_s: f64,
+    /// Radius of the arcs that round a `Path` track's corners, m (default 0.5; unused by
+    /// `Straight` and `Race`).
+    #[serde(default = "default_corner_radius_m")]
+    pub corner_radius_m: f64,
     /// Whether the track may touch obstacles (default false).
     #[serde(default)]
     pub collisions_expected: bool,
@@ -77,6 +81,15 @@ fn default_physics_hz() -> f64 {
 fn default_calibration_s() -> f64 {
     1.0
 }
+/// 0.5 m, a design choice for the default vehicle at its 4 km/h top speed (1.11 m/s): yaw
+/// rate v/r = 2.2 rad/s and lateral acceleration v²/r = 2.5 m/s², a third of the μ·g =
+/// 7.8 m/s² traction limit; the outer wheel runs at v·(1 + 0.105 m/r) = 1.35 m/s, 79 % of the
+/// 1.70 m/s no-load speed, which leaves the wheel speed loops headroom; and r is twice the
+/// path tracker's 0.25 m settle length, so the tracker settles on the arc. Tighter arcs
+/// approach the wheels' limit (0.2 m at 4 km/h), wider ones cut corners further.
+fn default_corner_radius_m() -> f64 {
+    0.5
+}
 
 /// Track shapes.
 #[derive(Debug, Deserialize)]
@@ -98,7 +111,7 @@ pub enum TrackSpec {
         /// Radius of the half circles, m.
         radius: f64,
     },
-    /// A polyline.
+    /// A polyline; its corners are rounded to the scenario's `corner_radius_m`.
     Path {
         /// Vertices, m.
         points: Vec<Xy>,

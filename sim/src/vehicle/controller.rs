@@ -106,8 +106,9 @@ impl PathTracker {
         dt_s: f64,
     ) -> MotionCommand {
         let p = &self.params;
-        let lap_m = self.geometry.length_m();
-        let hint = self.progress_m.rem_euclid(lap_m.max(f64::MIN_POSITIVE));
+        // Open tracks: the progress itself (it used to wrap to 0 at the end, which put the
+        // projection window back on the first piece of a many-piece path).
+        let hint = self.geometry.lap_position_m(self.progress_m);
         let proj = self.geometry.project(pose.0, hint, p.projection_window_m);
         let step = self.geometry.arc_distance(proj.s_m, hint);
         self.progress_m = (self.progress_m + step).clamp(0.0, self.total_m);

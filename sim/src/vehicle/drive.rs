@@ -271,10 +271,7 @@ impl VehicleSim {
     /// the localization error, well inside the search window).
     pub fn cross_track_error_m(&self) -> f64 {
         let geometry = self.tracker.geometry();
-        let hint = self
-            .tracker
-            .progress_m()
-            .rem_euclid(geometry.length_m().max(f64::MIN_POSITIVE));
+        let hint = geometry.lap_position_m(self.tracker.progress_m());
         geometry
             .project(self.pose().0, hint, self.controller.projection_window_m)
             .lateral_m

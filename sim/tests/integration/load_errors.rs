@@ -281,6 +281,24 @@ fn physics_rate_must_be_an_allowed_divisor_of_1_khz() {
 }
 
 #[test]
+fn corner_radius_must_be_finite_and_positive() {
+    for (tag, value) in [
+        ("radius-neg", "-0.5"),
+        ("radius-nan", "NaN"),
+        ("radius-inf", "inf"),
+        ("radius-zero", "0.0"),
+    ] {
+        let msg = scenario_error(tag, &format!("corner_radius_m: {value}"));
+        assert!(
+            msg.contains("corner_radius_m")
+                && msg.contains(value.trim_end_matches(".0"))
+                && msg.contains("> 0"),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
 fn unknown_physics_stepping_names_the_choices() {
     let msg = scenario_error("stepping", "physics_stepping: Sometimes");
     assert!(

@@ -18,3 +18,4 @@ mod sweep_grid;
 mod sweep_support;
 mod vehicle_drive;
 mod vehicle_motor;
+mod vehicle_path;

@@ -65,6 +65,12 @@ fn runs_at_different_rates_draw_the_same_noise_at_every_shared_instant() {
     assert_eq!(ranges_shared, slow.ranges.len());
     assert!(ranges_shared >= 60, "{ranges_shared} shared UWB instants");
     assert!(points_shared >= 40, "{points_shared} shared radar instants");
-    assert_eq!(ranges_same, ranges_shared, "UWB ranges differ at a shared instant");
-    assert_eq!(points_same, points_shared, "radar points differ at a shared instant");
+    assert_eq!(
+        ranges_same, ranges_shared,
+        "UWB ranges differ at a shared instant"
+    );
+    assert_eq!(
+        points_same, points_shared,
+        "radar points differ at a shared instant"
+    );
 }
