@@ -237,14 +237,7 @@ impl Channel {
 
     /// Advances the bias and the filter with the input `x` (SI units); returns the filtered value.
     #[inline]
-    fn step(
-        &mut self,
-        x: f64,
-        phi: f64,
-        advance_bias: bool,
-        prime: bool,
-        rng: &mut Draws,
-    ) -> f64 {
+    fn step(&mut self, x: f64, phi: f64, advance_bias: bool, prime: bool, rng: &mut Draws) -> f64 {
         if advance_bias {
             let n_gm: f64 = rng.sample(StandardNormal);
             self.bias_gm = phi * self.bias_gm + self.sigma_gm * n_gm;

@@ -150,11 +150,20 @@ mod tests {
             let nf = n as f64;
             let mean = u.iter().sum::<f64>() / nf;
             let var = u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / nf;
-            let lag1 = u.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>()
+            let lag1 = u
+                .windows(2)
+                .map(|w| (w[0] - mean) * (w[1] - mean))
+                .sum::<f64>()
                 / ((nf - 1.0) * var);
             // σ of the mean of U(0,1) is √(1/12/n); of the variance √(1/180/n); of r, 1/√n.
-            assert!((mean - 0.5).abs() < 4.0 * (1.0 / 12.0 / nf).sqrt(), "mean {mean}");
-            assert!((var - 1.0 / 12.0).abs() < 4.0 * (1.0 / 180.0 / nf).sqrt(), "var {var}");
+            assert!(
+                (mean - 0.5).abs() < 4.0 * (1.0 / 12.0 / nf).sqrt(),
+                "mean {mean}"
+            );
+            assert!(
+                (var - 1.0 / 12.0).abs() < 4.0 * (1.0 / 180.0 / nf).sqrt(),
+                "var {var}"
+            );
             assert!(lag1.abs() < 4.0 / nf.sqrt(), "lag-1 correlation {lag1}");
         }
     }
