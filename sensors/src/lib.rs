@@ -4,6 +4,7 @@
 //! The models, their parameters and sources are described in `docs/sensors.md`.
 
 mod error;
+pub mod field;
 pub mod geometry;
 pub mod imu;
 pub mod power;
@@ -20,6 +21,14 @@ pub use error::SensorError;
 #[inline]
 pub(crate) fn round(x: f64) -> f64 {
     (x + 0.5f64.copysign(x)) as i64 as f64
+}
+
+/// `x` rounded down, for |x| < 2⁶³ (an inline integer conversion: `f64::floor` is a libm
+/// call on baseline x86-64, and the radar's fan needs several per primitive).
+#[inline]
+pub(crate) fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
 }
 pub use geometry::{Circle, Geometry, Material, MaterialProps, Polygon, RayHit, Scene, Segment};
 pub use truth::GroundTruth;

@@ -13,6 +13,7 @@ use rand::RngExt;
 use rand_distr::{Exp1, StandardNormal};
 
 use crate::error::{SensorError, non_negative, positive, probability, require};
+use crate::field::ExpField;
 use crate::geometry::Geometry;
 use crate::rng::{Keyed, OBJECT};
 use crate::truth::GroundTruth;
@@ -99,6 +100,16 @@ pub struct Dwm1001Params {
     pub max_velocity_gap_s: f64,
     /// Velocity variance reported when no velocity can be differenced, (m/s)².
     pub unknown_velocity_var_m2ps2: f64,
+    /// Correlation length of the NLOS multipath field over the floor, m: the exponential
+    /// factor of a path's NLOS bias belongs to the place (one field per anchor, see
+    /// `crate::field`), so passing the same spot twice gives the same error there, as UWB
+    /// errors repeat along repeated trajectories (UTIL, Zhao et al., IJRR 2024). 0.5 m is an
+    /// engineering estimate (a few wavelengths of the clutter's size); 0 switches the field
+    /// off, for a fresh factor every cycle.
+    pub multipath_correlation_m: f64,
+    /// Relative σ of the per-cycle spread of that factor about the field's value (timing
+    /// jitter of the first path): an engineering estimate.
+    pub multipath_sample_spread: f64,
 }
 
 impl Default for Dwm1001Params {
@@ -119,6 +130,8 @@ impl Default for Dwm1001Params {
             latency_us: 9_460,
             max_velocity_gap_s: 1.0,
             unknown_velocity_var_m2ps2: 100.0,
+            multipath_correlation_m: 0.5,
+            multipath_sample_spread: 0.1,
         }
     }
 }
@@ -145,6 +158,8 @@ impl Dwm1001Params {
             ("sigma_nlos_suspected_m", self.sigma_nlos_suspected_m),
             ("los_first_path_gap_db", self.los_first_path_gap_db),
             ("nlos_gap_threshold_db", self.nlos_gap_threshold_db),
+            ("multipath_correlation_m", self.multipath_correlation_m),
+            ("multipath_sample_spread", self.multipath_sample_spread),
         ] {
             non_negative(SENSOR, field, value)?;
         }
@@ -205,6 +220,8 @@ pub struct Dwm1001 {
     extra_bias_m: Vec<f64>,
     /// SS-TWR clock-offset range error per anchor, m.
     clock_bias_m: Vec<f64>,
+    /// Per anchor, the NLOS factor over the floor (`None`: a fresh draw every cycle).
+    multipath: Vec<Option<ExpField>>,
     /// Previous fix: time, µs, position, covariance.
     last: Option<(u64, Vector2<f64>, Matrix2<f64>)>,
 }
@@ -237,9 +254,17 @@ impl Dwm1001 {
                 0.5 * SPEED_OF_LIGHT_MPS * p.reply_time_us * 1e-6 * e
             })
             .collect();
+        let field = Keyed::new(seed, "uwb-multipath");
+        let multipath = (0..anchors.len() as u64)
+            .map(|i| {
+                (p.multipath_correlation_m > 0.0)
+                    .then(|| ExpField::new(field, i, p.multipath_correlation_m))
+            })
+            .collect();
         Ok(Self {
             p,
             keyed,
+            multipath,
             anchors: anchors.to_vec(),
             enabled: vec![true; anchors.len()],
             extra_bias_m: vec![0.0; anchors.len()],
@@ -285,11 +310,15 @@ impl Dwm1001 {
             // This anchor's draws at this instant: the same whatever the rate, the other
             // anchors or an outage.
             let rng = &mut self.keyed.draws(truth.t_us, i as u64);
-            let (n_range, n_gap, u_drop): (f64, f64, f64) = (
+            let (n_range, n_gap, u_drop, n_spread): (f64, f64, f64, f64) = (
                 rng.sample(StandardNormal),
                 rng.sample(StandardNormal),
                 rng.random(),
+                rng.sample(StandardNormal),
             );
+            // The NLOS factor of this anchor's path from here, when it belongs to the place.
+            let place = self.multipath[i]
+                .map(|f| f.at(tag) * (1.0 + self.p.multipath_sample_spread * n_spread).max(0.0));
             let d = (anchor - tag).norm();
             let (mut bias, mut var, mut keep, mut atten, mut crossed) = (
                 0.0,
@@ -303,7 +332,7 @@ impl Dwm1001 {
                 // Per-crossing numbers refer to the nominal thickness; a shorter chord (a
                 // grazed corner) scales them down, furniture thicker than nominal is hollow.
                 let scale = (thickness_m / props.nominal_thickness_m).min(1.0);
-                let e: f64 = rng.sample(Exp1);
+                let e: f64 = place.unwrap_or_else(|| rng.sample(Exp1));
                 bias += props.uwb_nlos_bias_mean_m * scale * e;
                 var += (props.uwb_nlos_sigma_m * scale).powi(2);
                 keep *= 1.0 - props.uwb_dropout_probability * scale;
@@ -555,11 +584,13 @@ mod tests {
         assert_eq!(fix.t_us, p.latency_us);
     }
 
+    /// The mean range error to `anchor` from (5, 5) over `n` seeds: over realizations of the
+    /// multipath field, whose value at one place is the same every cycle.
     fn mean_error(scene: &Scene, anchor: usize, n: u64) -> f64 {
-        let mut uwb = Dwm1001::new(clean(), &square(), 5).unwrap();
         let mut errors = Vec::new();
         for k in 0..n {
-            let m = uwb.measure(&truth(5.0, 5.0, k * 100_000), scene);
+            let mut uwb = Dwm1001::new(clean(), &square(), k).unwrap();
+            let m = uwb.measure(&truth(5.0, 5.0, 100_000), scene);
             errors.extend(
                 m.ranges
                     .iter()
@@ -568,6 +599,42 @@ mod tests {
             );
         }
         errors.iter().sum::<f64>() / errors.len() as f64
+    }
+
+    /// The NLOS bias belongs to the place: at one spot behind wood, 500 cycles spread by the
+    /// per-cycle spread (10 % of the bias) and the 5 cm LOS noise, not by the exponential's
+    /// σ = mean (0.2 m) that a fresh draw every cycle gives.
+    #[test]
+    fn the_nlos_bias_repeats_in_place_unless_the_field_is_off() {
+        let c = Point2::new(2.5, 2.5);
+        let wood = Scene {
+            polygons: vec![Polygon {
+                points: [(-0.15, -0.15), (0.15, -0.15), (0.15, 0.15), (-0.15, 0.15)]
+                    .map(|(x, y)| c + Vector2::new(x, y))
+                    .to_vec(),
+                material: Material::Wood,
+            }],
+            ..Scene::default()
+        };
+        let spread = |p: Dwm1001Params| {
+            let mut uwb = Dwm1001::new(p, &square(), 9).unwrap();
+            let e: Vec<f64> = (1..=500)
+                .filter_map(|k| {
+                    let m = uwb.measure(&truth(5.0, 5.0, k * 100_000), &wood);
+                    m.ranges.iter().find(|r| r.anchor == 0).map(|r| r.range_m)
+                })
+                .collect();
+            let mean = e.iter().sum::<f64>() / e.len() as f64;
+            (e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / e.len() as f64).sqrt()
+        };
+        let sigma_m = Material::Wood.props().uwb_nlos_bias_mean_m;
+        let in_place = spread(clean());
+        let fresh = spread(Dwm1001Params {
+            multipath_correlation_m: 0.0,
+            ..clean()
+        });
+        assert!(in_place < 0.5 * sigma_m, "in place: σ {in_place} m");
+        assert!(fresh > 0.8 * sigma_m, "fresh draws: σ {fresh} m");
     }
 
     #[test]

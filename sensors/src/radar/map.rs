@@ -5,6 +5,7 @@
 
 use nalgebra::{Point2, Rotation2, Vector2};
 
+use crate::floor;
 use crate::geometry::{
     Material, Scene, cross, facing_normal, ray_circle, ray_segment, ray_segment_from, signed_area,
 };
@@ -119,14 +120,6 @@ impl FanCast {
 pub(crate) struct RadarMap {
     edges: Vec<Edge>,
     discs: Vec<Disc>,
-}
-
-/// `x` rounded down, for |x| < 2⁶³ (an inline integer conversion: `f64::floor` is a libm
-/// call on baseline x86-64, and the fan needs several per primitive).
-#[inline]
-pub(crate) fn floor(x: f64) -> f64 {
-    let t = x as i64 as f64;
-    if t > x { t - 1.0 } else { t }
 }
 
 /// `x` rounded up, for |x| < 2⁶³ (see [`floor`]).

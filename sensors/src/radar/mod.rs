@@ -28,10 +28,11 @@ use rand::RngExt;
 use rand_distr::{Exp1, StandardNormal};
 
 use crate::error::{SensorError, non_negative, positive, probability, require};
+use crate::floor;
 use crate::geometry::{Material, Scene};
 use crate::rng::{Draws, Keyed};
 use crate::truth::GroundTruth;
-use map::{Fan, FanCast, FanHit, RadarMap, floor};
+use map::{Fan, FanCast, FanHit, RadarMap};
 
 /// The sensor name in parameter errors, of the part and of its processing.
 const SENSOR: &str = "awr1843";
