@@ -65,6 +65,13 @@ enum Command {
         /// Worker threads (0: one per core).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// With --characterize: double the seeds until every rate's 95 % interval of the
+        /// paired RMSE change is within the tolerance, or --max-seeds is reached.
+        #[arg(long, requires = "characterize")]
+        until_resolved: bool,
+        /// The cap of --until-resolved, seeds per scenario and rate.
+        #[arg(long, default_value_t = 64, requires = "until_resolved")]
+        max_seeds: u32,
     },
     /// Reproduce the paper's evaluation: DIR/report.md with Fig. 4a-c, 5, 6 and Table I,
     /// each beside the paper's numbers.
@@ -81,6 +88,13 @@ enum Command {
         /// Folder holding the paper's scenario files.
         #[arg(long, value_name = "DIR", default_value = "scenarios")]
         scenarios: PathBuf,
+        /// Fig. 5: double the seeds until γ_u and γ_r are resolved (every 95 % interval of
+        /// the paired RMSE change within 1 cm), or --max-seeds is reached.
+        #[arg(long)]
+        until_resolved: bool,
+        /// The cap of --until-resolved, seeds per rate.
+        #[arg(long, default_value_t = 64, requires = "until_resolved")]
+        max_seeds: u32,
     },
     /// Merge the output folders of a sharded batch into one.
     Merge {
@@ -169,13 +183,29 @@ fn main() -> ExitCode {
             characterize,
             out,
             threads,
-        }) => sweep(&file, characterize, &out, threads),
+            until_resolved,
+            max_seeds,
+        }) => sweep(
+            &file,
+            characterize,
+            &out,
+            threads,
+            until_resolved.then_some(max_seeds),
+        ),
         Some(Command::Paper {
             out,
             seeds,
             threads,
             scenarios,
-        }) => paper(&out, seeds, threads, &scenarios),
+            until_resolved,
+            max_seeds,
+        }) => paper(
+            &out,
+            seeds,
+            if until_resolved { max_seeds } else { seeds },
+            threads,
+            &scenarios,
+        ),
         None => run(&RunArgs {
             scenario: default_scenario(),
             ..RunArgs::default()
@@ -395,11 +425,21 @@ fn bench(path: &Path, repeats: usize) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn sweep(file: &Path, characterize: bool, out: &Path, threads: usize) -> ExitCode {
+fn sweep(
+    file: &Path,
+    characterize: bool,
+    out: &Path,
+    threads: usize,
+    max_seeds: Option<u32>,
+) -> ExitCode {
     use feel_sim::study::sweep;
     let result = if characterize {
         sweep::load_characterize(file)
             .and_then(|spec| {
+                let spec = sweep::CharacterizeSpec {
+                    max_seeds: max_seeds.map_or(spec.seeds, |m| m.max(spec.seeds)),
+                    ..spec
+                };
                 sweep::characterize(&spec, out, threads, feel_sim::study::paper::simulate)
             })
             .map(|c| c.text())
@@ -412,10 +452,17 @@ fn sweep(file: &Path, characterize: bool, out: &Path, threads: usize) -> ExitCod
     report_sweep(result, out)
 }
 
-fn paper(out: &Path, seeds: u32, threads: usize, scenarios: &Path) -> ExitCode {
+fn paper(
+    out: &Path,
+    seeds: u32,
+    fig5_max_seeds: u32,
+    threads: usize,
+    scenarios: &Path,
+) -> ExitCode {
     let result = feel_sim::study::paper::paper(
         out,
         seeds,
+        fig5_max_seeds,
         threads,
         scenarios,
         feel_sim::study::paper::simulate,

@@ -185,8 +185,16 @@ fn bad_batch_and_sweep_arguments_exit_2_with_a_message() {
     let out = dir.join("out");
     let out = out.to_str().unwrap();
     let scenario = "scenarios/e1-straight-low.ron";
-    let cases: [(&[&str], &str); 3] = [
+    let cases: [(&[&str], &str); 4] = [
         (&["batch", "--out", out], "SCENARIOS"),
+        (
+            &[
+                "sweep",
+                "scenarios/sweeps/asa-thresholds.ron",
+                "--until-resolved",
+            ],
+            "--characterize",
+        ),
         (&["batch", scenario, "--shard", "3/2", "--out", out], "3/2"),
         (
             &["batch", scenario, "--seeds", "0", "--out", out],

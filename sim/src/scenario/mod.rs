@@ -22,7 +22,7 @@ use crate::site::world::{World, file_stem, load_world, to_glam};
 use crate::vehicle::physics::Stepping;
 use crate::vehicle::track::{Piece, Track, TrackGeometry};
 use crate::vehicle::{Drive, VehicleParams};
-use spec::{AsaSpec, ControlSpec, EstimatorSpec, FaultSpec, RateSpec, ScenarioSpec, TrackSpec};
+use spec::{AsaSpec, ControlSpec, FaultSpec, RateSpec, ScenarioSpec, TrackSpec};
 
 /// Highest speed of the AIV, km/h (paper §IV-A: "high" speed profile, the vehicle maximum).
 pub const MAX_SPEED_KMH: f64 = 4.0;
@@ -465,15 +465,6 @@ fn validate_fault(
     })
 }
 
-fn estimator(e: EstimatorSpec) -> EstimatorKind {
-    match e {
-        EstimatorSpec::Feel => EstimatorKind::Feel,
-        EstimatorSpec::ImuUwb => EstimatorKind::ImuUwb,
-        EstimatorSpec::ImuRadar => EstimatorKind::ImuRadar,
-        EstimatorSpec::FeelAdaptive => EstimatorKind::FeelAdaptive,
-    }
-}
-
 fn load_named_world(path: &Path, written: &str) -> Result<World, LoadError> {
     let resolved = path
         .parent()
@@ -581,7 +572,11 @@ fn validate_scenario(path: &Path, spec: ScenarioSpec) -> Result<Scenario, LoadEr
         speed_kmh,
         laps: spec.laps,
         seed: spec.seed,
-        estimators: spec.estimators.into_iter().map(estimator).collect(),
+        estimators: spec
+            .estimators
+            .into_iter()
+            .map(EstimatorKind::from)
+            .collect(),
         asa,
         sensors,
         faults,

@@ -131,6 +131,17 @@ pub enum EstimatorSpec {
     FeelAdaptive,
 }
 
+impl From<EstimatorSpec> for feel_fusion::EstimatorKind {
+    fn from(e: EstimatorSpec) -> Self {
+        match e {
+            EstimatorSpec::Feel => Self::Feel,
+            EstimatorSpec::ImuUwb => Self::ImuUwb,
+            EstimatorSpec::ImuRadar => Self::ImuRadar,
+            EstimatorSpec::FeelAdaptive => Self::FeelAdaptive,
+        }
+    }
+}
+
 /// `asa: Some((...))`; omitted fields take the paper's values (§IV-A).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

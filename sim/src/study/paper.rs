@@ -208,11 +208,18 @@ fn load(dir: &Path, name: &str) -> Result<Scenario, SweepError> {
 
 /// Reproduces the paper's evaluation into `out_dir`: the scenarios come from
 /// `scenarios_dir` (the ten matrix files, `asa-demo.ron`), `seeds` runs each
-/// ([`DEFAULT_SEEDS`] is the default), on `threads` threads (0: one per core). `run` runs a
-/// scenario; `trace` runs one and returns its time series too (for Fig. 6).
+/// ([`DEFAULT_SEEDS`] is the default), on `threads` threads (0: one per core). The Fig. 5
+/// characterization doubles its seeds until γ is resolved, up to `fig5_max_seeds` (`seeds`
+/// or less: one round). `run` runs a scenario; `trace` runs one and returns its time series
+/// too (for Fig. 6).
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the command's options, each a plain value"
+)]
 pub fn paper<R, T>(
     out_dir: &Path,
     seeds: u32,
+    fig5_max_seeds: u32,
     threads: usize,
     scenarios_dir: &Path,
     run: R,
@@ -278,7 +285,10 @@ where
         .find(|s| s.path.file_stem().is_some_and(|f| f == FIG5_SCENARIO))
         .cloned()
         .map_or_else(|| load(scenarios_dir, FIG5_SCENARIO), Ok)?;
-    let spec = CharacterizeSpec::paper("paper Fig. 5", vec![fig5_base], seeds);
+    let spec = CharacterizeSpec {
+        max_seeds: fig5_max_seeds.max(seeds),
+        ..CharacterizeSpec::paper("paper Fig. 5", vec![fig5_base], seeds)
+    };
     let characterization = characterize(&spec, out_dir, threads, &run)?;
 
     let traced = variant(&demo, None, 0);

@@ -14,7 +14,16 @@ fn paper_on_the_real_runner() {
     let seeds = std::env::var("FEEL_PAPER_SEEDS").map_or(1, |s| s.parse().unwrap());
     let dir = scratch("paper-real");
     let start = Instant::now();
-    let report = paper(&dir, seeds, 0, &scenarios_dir(), simulate, simulate_traced).unwrap();
+    let report = paper(
+        &dir,
+        seeds,
+        seeds,
+        0,
+        &scenarios_dir(),
+        simulate,
+        simulate_traced,
+    )
+    .unwrap();
     println!(
         "paper with {seeds} seed(s): {:.1} s wall; {:?}; report {}",
         start.elapsed().as_secs_f64(),

@@ -15,6 +15,7 @@ fn paper_writes_the_report_and_every_figure() {
         &dir,
         2,
         2,
+        2,
         &scenarios_dir(),
         |s| Ok(fake_run(s)),
         |s| Ok(fake_trace(s)),
@@ -75,6 +76,7 @@ fn paper_outputs_do_not_depend_on_threads() {
         paper(
             &dir.join(sub),
             1,
+            1,
             threads,
             &scenarios_dir(),
             |s| Ok(fake_run(s)),
@@ -96,6 +98,7 @@ fn paper_rejects_zero_seeds() {
     let dir = scratch("paper-zero");
     let err = paper(
         &dir,
+        0,
         0,
         1,
         &scenarios_dir(),

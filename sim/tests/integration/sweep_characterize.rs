@@ -206,3 +206,76 @@ fn bad_characterization_files_name_the_field() {
         assert!(err.contains(needle), "{name}: {err}");
     }
 }
+
+#[test]
+fn until_resolved_doubles_the_seeds_until_every_interval_is_within_the_tolerance() {
+    // Seed indices 0 and 1 move the RMSE by +1 and −1 cm at every rate below the maximum,
+    // the others not at all. Paired change over n seeds: {+1, −1, 0, …} cm, mean 0, std
+    // √(2/(n−1)), 95 % half-width t(0.975, n−1)·std/√n: n = 2: 12.71 cm; n = 4:
+    // 3.182·0.816/2 = 1.30 cm; n = 8: 2.365·0.535/√8 = 0.447 cm. The interval holds the 1 cm
+    // tolerance until n = 8: 2 → 4 → 8 seeds, resolved at 8; capped at 4, not.
+    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
+    let seed = |k| feel_sim::study::batch::job_seed(&scenario.name, k);
+    let (first, second) = (seed(0), seed(1));
+    // A flat curve (10 cm at every rate), so only the noise is in question.
+    let noisy = |s: &feel_sim::Scenario| {
+        let mut r = fake_run(s);
+        r.estimators[0].rmse_m = 0.10;
+        if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
+            r.estimators[0].rmse_m += match s.seed {
+                x if x == first => 0.01,
+                x if x == second => -0.01,
+                _ => 0.0,
+            };
+        }
+        Ok(r)
+    };
+    for (cap, resolved, n) in [(8, true, 8), (4, false, 4)] {
+        let dir = scratch(&format!("until-resolved-{cap}"));
+        let spec = CharacterizeSpec {
+            max_seeds: cap,
+            ..CharacterizeSpec::paper("until", vec![scenario.clone()], 2)
+        };
+        let c = characterize(&spec, &dir, 1, noisy).unwrap();
+        let widest = c
+            .uwb
+            .iter()
+            .chain(&c.radar)
+            .filter_map(|p| p.rmse_change.ci95_half_width)
+            .fold(0.0, f64::max);
+        let expected = if resolved { 0.00447 } else { 0.0130 };
+        assert!((widest - expected).abs() < 5e-5, "cap {cap}: ±{widest} m");
+        assert!(c.uwb.iter().all(|p| p.rmse_change.n == n), "cap {cap}");
+        let note = if resolved {
+            "resolved with 8 seed(s) per scenario and rate"
+        } else {
+            "not resolved at the cap of 4 seed(s)"
+        };
+        assert!(c.notes.iter().any(|x| x.contains(note)), "{:?}", c.notes);
+    }
+}
+
+#[test]
+fn a_rate_clearly_worse_than_the_tolerance_counts_as_resolved_however_wide() {
+    // Every rate below the maximum loses 10 cm (seed index 0: +12, 1: +8): the paired
+    // change's interval, 10 ± 12.706·2.83/√2 = 10 ± 25.4 cm, holds 1 cm: not resolved with
+    // 2 seeds. With +12 and +11.9 cm: 11.95 ± 12.706·0.0707/√2 = 11.95 ± 0.64 cm, entirely
+    // above 1 cm: a real loss, resolved though its interval is not within ±1 cm.
+    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
+    let first = feel_sim::study::batch::job_seed(&scenario.name, 0);
+    for (other, resolved) in [(0.08, false), (0.119, true)] {
+        let dir = scratch(&format!("clearly-worse-{resolved}"));
+        let spec = CharacterizeSpec::paper("worse", vec![scenario.clone()], 2);
+        let c = characterize(&spec, &dir, 1, |s| {
+            let mut r = fake_run(s);
+            r.estimators[0].rmse_m = 0.10;
+            if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
+                r.estimators[0].rmse_m += if s.seed == first { 0.12 } else { other };
+            }
+            Ok(r)
+        })
+        .unwrap();
+        let unresolved = c.notes.iter().any(|n| n.contains("not resolved"));
+        assert_eq!(unresolved, !resolved, "{:?}", c.notes);
+    }
+}

@@ -17,7 +17,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use feel_fusion::{AsaParams, RateParams};
+use feel_fusion::{AsaParams, EstimatorKind, RateParams};
 use serde::Deserialize;
 
 use super::{
@@ -25,6 +25,7 @@ use super::{
 };
 use crate::error::{parse_ron, read_text};
 use crate::run::summary::RunSummary;
+use crate::scenario::spec::EstimatorSpec;
 use crate::scenario::{RADAR_MAX_HZ, Scenario, UWB_MAX_HZ};
 use crate::study::batch::stats::Stats;
 use crate::study::plot::{self, Guide, Mark, Panel, Series};
@@ -51,6 +52,10 @@ pub struct CharacterizeSpec {
     pub scenarios: Vec<Scenario>,
     /// Runs per scenario and rate, ≥ 1.
     pub seeds: u32,
+    /// Until-resolved mode: while a rate's 95 % interval of the paired RMSE change is wider
+    /// than the tolerance, the seeds double, up to this many (≥ `seeds`; `seeds` itself: a
+    /// single round).
+    pub max_seeds: u32,
     /// UWB rates, Hz, ascending, without repeats, ending at [`UWB_MAX_HZ`] (the reference of
     /// γ_u); radar at [`RADAR_MAX_HZ`].
     pub uwb_hz: Vec<f64>,
@@ -69,6 +74,7 @@ impl CharacterizeSpec {
             name: name.to_owned(),
             scenarios,
             seeds,
+            max_seeds: seeds,
             uwb_hz: PAPER_UWB_HZ.to_vec(),
             radar_hz: PAPER_RADAR_HZ.to_vec(),
             tolerance_m: PAPER_TOLERANCE_M,
@@ -91,6 +97,8 @@ struct CharacterizeFile {
     radar_hz: Vec<f64>,
     #[serde(default = "default_tolerance")]
     tolerance_m: f64,
+    #[serde(default)]
+    primary: Option<EstimatorSpec>,
 }
 
 fn default_seeds() -> u32 {
@@ -112,7 +120,14 @@ pub fn load_characterize(path: &Path) -> Result<CharacterizeSpec, SweepError> {
     let file: CharacterizeFile =
         parse_ron(path, &text).map_err(|e| SweepError::File(Box::new(e)))?;
     let check = Checker { path, text: &text };
-    let scenarios = check.scenarios(&file.scenarios)?;
+    let mut scenarios = check.scenarios(&file.scenarios)?;
+    if let Some(primary) = file.primary.map(EstimatorKind::from) {
+        // γ is derived from the first estimator's RMSE: put the chosen one first.
+        for s in &mut scenarios {
+            s.estimators.retain(|&k| k != primary);
+            s.estimators.insert(0, primary);
+        }
+    }
     let seeds = check.seeds(file.seeds)?;
     let sorted = |field: &str, v: &[f64], max: f64, unit: &str| -> Result<Vec<f64>, SweepError> {
         let mut v = check.rates(field, v, max, unit)?;
@@ -141,6 +156,7 @@ pub fn load_characterize(path: &Path) -> Result<CharacterizeSpec, SweepError> {
             .unwrap_or_else(|| crate::site::world::file_stem(path)),
         scenarios,
         seeds,
+        max_seeds: seeds,
         uwb_hz,
         radar_hz,
         tolerance_m: file.tolerance_m,
@@ -219,11 +235,93 @@ where
             settings.push((UWB_MAX_HZ, r));
         }
     }
+    // Per setting, every run's figures, in the same (scenario, seed index) order for every
+    // setting, so that they pair.
+    let mut runs: Vec<Vec<RunFigures>> = vec![Vec::new(); settings.len()];
+    let (mut done, mut seeds) = (0, spec.seeds);
+    loop {
+        run_round(spec, &settings, done..seeds, threads, &run, &mut runs)?;
+        let mut result = score(spec, &settings, &runs)?;
+        result.notes.extend(spread_note(&settings, &runs, &result));
+        let widest = widest_half_width(&result);
+        if widest == 0.0 || seeds >= spec.max_seeds {
+            if spec.max_seeds > spec.seeds {
+                result.notes.push(if widest == 0.0 {
+                    format!(
+                        "resolved with {seeds} seed(s) per scenario and rate: every rate's 95 % \
+                         interval of the RMSE change lies below or above the {:.1} cm tolerance",
+                        spec.tolerance_m * 100.0
+                    )
+                } else {
+                    format!(
+                        "not resolved at the cap of {seeds} seed(s) per scenario and rate \
+                         (widest interval ±{:.1} cm)",
+                        widest * 100.0
+                    )
+                });
+            }
+            write_outputs(spec, out_dir, &result)?;
+            return Ok(result);
+        }
+        done = seeds;
+        seeds = (2 * seeds).min(spec.max_seeds);
+    }
+}
+
+/// Whether `p`'s 95 % interval of the paired RMSE change holds the tolerance: the seeds cannot
+/// tell whether the rate is within it or not. A rate whose whole interval lies below the
+/// tolerance (negligible loss) or above it (a real loss) is resolved, however wide.
+fn straddles(p: &CurvePoint, tolerance_m: f64) -> bool {
+    p.rmse_change.ci95_half_width.is_some_and(|h| {
+        let m = p.rmse_change.mean;
+        m - h < tolerance_m && m + h > tolerance_m
+    })
+}
+
+/// The widest 95 % half-width of the paired RMSE change among the rates whose interval holds
+/// the tolerance, m (0 when none does: γ is resolved).
+fn widest_half_width(c: &Characterization) -> f64 {
+    c.uwb
+        .iter()
+        .chain(&c.radar)
+        .filter(|p| straddles(p, c.tolerance_m))
+        .filter_map(|p| p.rmse_change.ci95_half_width)
+        .fold(0.0, f64::max)
+}
+
+/// What the characterization keeps of one run.
+#[derive(Clone, Copy, Debug)]
+struct RunFigures {
+    /// The primary estimator's RMSE, m.
+    rmse_m: f64,
+    /// Its largest error, m.
+    max_error_m: f64,
+    /// Mean sensing power, W.
+    power_w: f64,
+}
+
+/// A run whose primary estimate strays this far, m, has followed fixes far off (a room is a
+/// few metres across; on track the estimators stay within decimetres).
+const EXCURSION_M: f64 = 1.0;
+
+/// Runs the seed indices `seeds` of every setting and scenario, appending each run's figures
+/// to its setting's list.
+fn run_round<F>(
+    spec: &CharacterizeSpec,
+    settings: &[(f64, f64)],
+    seeds: std::ops::Range<u32>,
+    threads: usize,
+    run: &F,
+    runs: &mut [Vec<RunFigures>],
+) -> Result<(), SweepError>
+where
+    F: Fn(&Scenario) -> Result<RunSummary, String> + Sync,
+{
     let mut jobs = Vec::new();
-    for &(uwb_hz, radar_hz) in &settings {
+    for &(uwb_hz, radar_hz) in settings {
         let setting = Setting::Fixed { uwb_hz, radar_hz };
         for base in &spec.scenarios {
-            for k in 0..spec.seeds {
+            for k in seeds.clone() {
                 let scenario = variant(base, Some(&setting), k);
                 let what = format!(
                     "characterization at f_u {uwb_hz} Hz, f_r {radar_hz} Hz, scenario {:?} seed index {k} (seed {})",
@@ -233,35 +331,94 @@ where
             }
         }
     }
-    let summaries = run_jobs(&jobs, threads, &run)?;
-    let per = spec.scenarios.len() * spec.seeds as usize;
-    let rmses: Vec<Vec<f64>> = (0..settings.len())
-        .map(|k| {
-            summaries[k * per..(k + 1) * per]
-                .iter()
-                .zip(&jobs[k * per..(k + 1) * per])
-                .map(|(s, j)| primary_rmse(s, &j.what))
-                .collect::<Result<_, _>>()
-        })
-        .collect::<Result<_, _>>()?;
-    // The lists end at the maxima (checked on loading): the reference runs exist.
-    let reference = settings
+    let summaries = run_jobs(&jobs, threads, run)?;
+    let per = spec.scenarios.len() * seeds.len();
+    for (k, figures) in runs.iter_mut().enumerate() {
+        for (summary, job) in summaries[k * per..(k + 1) * per]
+            .iter()
+            .zip(&jobs[k * per..(k + 1) * per])
+        {
+            figures.push(RunFigures {
+                rmse_m: primary_rmse(summary, &job.what)?,
+                max_error_m: summary.estimators.first().map_or(0.0, |e| e.max_error_m),
+                power_w: summary.energy.mean_sensing_power_w,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The index of the maximum-rate setting (the lists end at the maxima, checked on loading).
+fn reference_index(settings: &[(f64, f64)]) -> Result<usize, SweepError> {
+    settings
         .iter()
         .position(|&s| s == (UWB_MAX_HZ, RADAR_MAX_HZ))
-        .and_then(|k| rmses.get(k))
         .ok_or_else(|| SweepError::Run {
             what: "characterization at the maximum rates".into(),
             error: "no runs".into(),
+        })
+}
+
+/// What drives the spread where γ is not resolved, measured: at the rate with the widest
+/// interval that holds the tolerance, the pairs in which either run's estimate strayed more
+/// than [`EXCURSION_M`], and their share of Σ(change²).
+fn spread_note(
+    settings: &[(f64, f64)],
+    runs: &[Vec<RunFigures>],
+    c: &Characterization,
+) -> Option<String> {
+    let (sensor, p) = c
+        .uwb
+        .iter()
+        .map(|p| ("UWB", p))
+        .chain(c.radar.iter().map(|p| ("radar", p)))
+        .filter(|(_, p)| straddles(p, c.tolerance_m))
+        .max_by(|a, b| {
+            let h = |p: &CurvePoint| p.rmse_change.ci95_half_width.unwrap_or(0.0);
+            h(a.1).total_cmp(&h(b.1))
         })?;
+    let setting = if sensor == "UWB" {
+        (p.rate_hz, RADAR_MAX_HZ)
+    } else {
+        (UWB_MAX_HZ, p.rate_hz)
+    };
+    let k = settings.iter().position(|&s| s == setting)?;
+    let reference = &runs[reference_index(settings).ok()?];
+    let (mut strayed, mut strayed_sq, mut total_sq) = (0, 0.0, 0.0);
+    for (a, b) in runs[k].iter().zip(reference) {
+        let sq = (a.rmse_m - b.rmse_m).powi(2);
+        total_sq += sq;
+        if a.max_error_m.max(b.max_error_m) > EXCURSION_M {
+            strayed += 1;
+            strayed_sq += sq;
+        }
+    }
+    (total_sq > 0.0).then(|| {
+        format!(
+            "what drives the spread at {sensor} {} Hz: in {strayed} of {} pairs of runs the \
+             estimate strayed more than {EXCURSION_M} m (at this rate or at the maximum), and \
+             those pairs carry {:.0} % of Σ(RMSE change)²",
+            p.rate_hz,
+            runs[k].len(),
+            100.0 * strayed_sq / total_sq
+        )
+    })
+}
+
+/// The curves, γ and the ASA setting from the runs so far.
+fn score(
+    spec: &CharacterizeSpec,
+    settings: &[(f64, f64)],
+    runs: &[Vec<RunFigures>],
+) -> Result<Characterization, SweepError> {
+    let rmse_of = |k: usize| runs[k].iter().map(|r| r.rmse_m).collect::<Vec<f64>>();
+    let reference = rmse_of(reference_index(settings)?);
     let mut scored = Vec::with_capacity(settings.len());
     for (k, setting) in settings.iter().enumerate() {
-        let power = summaries[k * per..(k + 1) * per]
-            .iter()
-            .map(|s| s.energy.mean_sensing_power_w)
-            .sum::<f64>()
-            / per as f64;
-        let change: Vec<f64> = rmses[k].iter().zip(reference).map(|(a, b)| a - b).collect();
-        let (Some(rmse), Some(rmse_change)) = (Stats::of(&rmses[k]), Stats::of(&change)) else {
+        let power = runs[k].iter().map(|r| r.power_w).sum::<f64>() / runs[k].len().max(1) as f64;
+        let rmses = rmse_of(k);
+        let change: Vec<f64> = rmses.iter().zip(&reference).map(|(a, b)| a - b).collect();
+        let (Some(rmse), Some(rmse_change)) = (Stats::of(&rmses), Stats::of(&change)) else {
             return Err(SweepError::Run {
                 what: format!("characterization at {setting:?}"),
                 error: "no runs".into(),
@@ -286,9 +443,7 @@ where
     let mut radar = curve(&|&(u, r)| (u == UWB_MAX_HZ && spec.radar_hz.contains(&r)).then_some(r));
     uwb.sort_by(|a, b| a.rate_hz.total_cmp(&b.rate_hz));
     radar.sort_by(|a, b| a.rate_hz.total_cmp(&b.rate_hz));
-    let result = derive(uwb, radar, spec.tolerance_m);
-    write_outputs(spec, out_dir, &result)?;
-    Ok(result)
+    Ok(derive(uwb, radar, spec.tolerance_m))
 }
 
 /// γ, saving and the ASA setting from the two measured curves.
@@ -330,24 +485,24 @@ fn derive(uwb: Vec<CurvePoint>, radar: Vec<CurvePoint>, tolerance_m: f64) -> Cha
     }
 }
 
-/// A note when the widest 95 % interval of `curve`'s paired RMSE change is wider than
-/// `tolerance_m`: γ then rests on noise. The half-width falls as 1/√n, so about
-/// n·(half-width/tolerance)² runs per rate would bring it within the tolerance.
+/// A note when a rate's 95 % interval of `curve`'s paired RMSE change holds `tolerance_m`
+/// (see [`straddles`]): γ then rests on noise. Named: the widest such interval. The
+/// half-width falls as 1/√n, so about n·(half-width/tolerance)² runs per rate would bring it
+/// within the tolerance.
 fn resolution_note(curve: &[CurvePoint], tolerance_m: f64, sensor: &str) -> Option<String> {
     let (rate_hz, n, half_width) = curve
         .iter()
+        .filter(|p| straddles(p, tolerance_m))
         .filter_map(|p| Some((p.rate_hz, p.rmse_change.n, p.rmse_change.ci95_half_width?)))
         .max_by(|a, b| a.2.total_cmp(&b.2))?;
-    (half_width > tolerance_m).then(|| {
-        let needed = (n as f64 * (half_width / tolerance_m).powi(2)).ceil();
-        format!(
-            "{sensor}: the 95 % interval of the RMSE change against the maximum rate is up to \
-             ±{:.1} cm (at {rate_hz} Hz, {n} runs per rate), wider than the {:.1} cm \
-             tolerance, so γ is not resolved; about {needed} runs per rate would resolve it",
-            half_width * 100.0,
-            tolerance_m * 100.0
-        )
-    })
+    let needed = (n as f64 * (half_width / tolerance_m).powi(2)).ceil();
+    Some(format!(
+        "{sensor}: the 95 % interval of the RMSE change against the maximum rate is up to \
+         ±{:.1} cm (at {rate_hz} Hz, {n} runs per rate) and holds the {:.1} cm tolerance, so \
+         γ is not resolved; about {needed} runs per rate would resolve it",
+        half_width * 100.0,
+        tolerance_m * 100.0
+    ))
 }
 
 /// f_min, γ and f_max of one sensor for the `asa:` block (ASA needs f_min < γ < f_max).
