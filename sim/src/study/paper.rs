@@ -543,6 +543,7 @@ fn fig6(
         points: s.iter().zip(points).map(|(&s, p)| (s, f(p))).collect(),
         color,
         mark: Mark::Line,
+        y_err: Vec::new(),
     };
     let x_range = s.last().map(|&end| (0.0, end.max(1e-3)));
     let base = |title: &str, y_label: &str| Panel {

@@ -76,6 +76,9 @@ pub struct Series {
     pub color: usize,
     /// Line, points or both.
     pub mark: Mark,
+    /// Per point, the half-width of its 95 % interval in y (drawn as a vertical bar), or
+    /// empty for none.
+    pub y_err: Vec<f64>,
 }
 
 /// A reference line across a panel: vertical at x = `at` or horizontal at y = `at`.
@@ -282,7 +285,12 @@ fn y_extent(panel: &Panel) -> (f64, f64) {
     let ys = panel
         .series
         .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .flat_map(|s| {
+            s.points.iter().enumerate().flat_map(|(i, p)| {
+                let e = s.y_err.get(i).copied().unwrap_or(0.0);
+                [p.1 - e, p.1 + e]
+            })
+        })
         .chain(panel.hlines.iter().map(|g| g.at))
         .chain(panel.notes.iter().map(|n| n.at.1));
     let (lo, hi) = min_max(ys).unwrap_or((0.0, 1.0));
@@ -355,6 +363,15 @@ where
     for s in &panel.series {
         let c = color(s.color);
         let style = c.stroke_width(2);
+        // 95 % intervals as vertical bars with short caps.
+        chart
+            .draw_series(
+                s.points
+                    .iter()
+                    .zip(&s.y_err)
+                    .map(|(&(x, y), &e)| ErrorBar::new_vertical(x, y - e, y, y + e, style, 8)),
+            )
+            .map_err(text)?;
         if matches!(s.mark, Mark::Line | Mark::LinePoints) {
             let anno = chart
                 .draw_series(LineSeries::new(s.points.iter().copied(), style))

@@ -350,3 +350,59 @@ fn a_characterization_file_is_not_a_sweep() {
         .to_string();
     assert!(err.contains("--characterize"), "{err}");
 }
+
+/// The pick is the cheapest point whose upper 95 % bound of the mean RMSE, paired against the
+/// same seeds at the maximum rates, is within the budget. Three fixed points, 3 seeds, RMSE
+/// 10 cm at the maximum rates; (5, 16) Hz, the cheapest, 11 cm + seed offsets {−3, 0, +3} cm:
+/// mean 11 cm, paired change 1 ± t(0.975, 2)·3/√3 = 1 ± 7.45 cm, upper bound 18.45 cm over the
+/// 12 cm budget; (7, 16) Hz, 11 cm flat: change 1 ± 0 cm, upper 11 cm: the pick. The noisy
+/// point is within 5 % of its energy and their paired difference, −0 ± 7.45 cm, holds 0: the
+/// one neighbour it cannot be told apart from.
+#[test]
+fn the_pick_is_the_cheapest_whose_paired_upper_bound_meets_the_budget() {
+    let dir = scratch("paired-pick");
+    let spec = load_sweep(&write_sweep(
+        &dir,
+        "    seeds: 3,\n    fixed: (uwb_hz: [5.0, 7.0], radar_hz: [16.0]),\n    budget: (rmse_m: 0.12),\n",
+    ))
+    .unwrap();
+    let base = load_scenario(&scenarios_dir().join("asa-demo.ron")).unwrap();
+    let seeds: Vec<u64> = (0..3)
+        .map(|k| feel_sim::study::batch::job_seed(&base.name, k))
+        .collect();
+    let report = run_sweep(&spec, &dir.join("out"), 1, |s| {
+        let mut r = fake_run(s);
+        let k = seeds.iter().position(|&x| x == s.seed).unwrap();
+        r.estimators[0].rmse_m = match (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) {
+            (10.0, 130.0) => 0.10,
+            (5.0, 16.0) => 0.11 + [-0.03, 0.0, 0.03][k],
+            _ => 0.11,
+        };
+        Ok(r)
+    })
+    .unwrap();
+    let at = |u: f64, r: f64| {
+        report
+            .points
+            .iter()
+            .position(|p| {
+                p.setting
+                    == Setting::Fixed {
+                        uwb_hz: u,
+                        radar_hz: r,
+                    }
+            })
+            .unwrap()
+    };
+    let (noisy, steady) = (at(5.0, 16.0), at(7.0, 16.0));
+    let p = &report.points[noisy];
+    let expected_hw = 4.302_652_73 * 0.03 / 3f64.sqrt(); // t(0.975, 2) · std 3 cm / √3
+    assert!((p.rmse_change.ci95_half_width.unwrap() - expected_hw).abs() < 1e-9);
+    assert!((p.rmse_upper95_m() - (0.11 + expected_hw)).abs() < 1e-9);
+    assert!(report.points[noisy].sensing_j < report.points[steady].sensing_j);
+    assert_eq!(report.recommended, Some(steady));
+    let text = report.recommendation();
+    assert!(text.contains("11.00 cm ≤ 12.00 cm"), "{text}");
+    assert!(text.contains("+1.00 ± 0.00 cm"), "{text}");
+    assert_eq!(report.indistinct, vec![noisy], "{text}");
+}

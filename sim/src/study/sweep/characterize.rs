@@ -628,6 +628,13 @@ fn fig5_panels(c: &Characterization) -> Vec<Panel> {
             .map(|p| (p.rate_hz, p.rmse.mean * 100.0))
             .collect()
     };
+    // The interval that decides γ: of the paired change against the maximum rate, cm.
+    let change_ci = |curve: &[CurvePoint]| {
+        curve
+            .iter()
+            .map(|p| p.rmse_change.ci95_half_width.unwrap_or(0.0) * 100.0)
+            .collect()
+    };
     let pow = |curve: &[CurvePoint]| {
         curve
             .iter()
@@ -680,12 +687,13 @@ fn fig5_panels(c: &Characterization) -> Vec<Panel> {
         Panel {
             title: "RMSE vs UWB rate f_u (radar at 130 Hz)".into(),
             x_label: "UWB rate f_u (Hz)".into(),
-            y_label: "RMSE (cm)".into(),
+            y_label: "RMSE (cm); bars: 95 % interval of the change vs f_max".into(),
             series: vec![Series {
                 label: "simulated RMSE".into(),
                 points: err(&c.uwb),
                 color: 0,
                 mark: Mark::LinePoints,
+                y_err: change_ci(&c.uwb),
             }],
             vlines: gammas(c.gamma_u_hz, 7.0, "γ_u"),
             hlines: tolerance(&c.uwb).into_iter().collect(),
@@ -694,7 +702,7 @@ fn fig5_panels(c: &Characterization) -> Vec<Panel> {
         Panel {
             title: "RMSE vs radar rate f_r (UWB at 10 Hz), log scale".into(),
             x_label: "radar frame rate f_r (Hz, log scale)".into(),
-            y_label: "RMSE (cm)".into(),
+            y_label: "RMSE (cm); bars: 95 % interval of the change vs f_max".into(),
             x_log: true,
             x_range: Some((0.9, 150.0)),
             series: vec![Series {
@@ -702,6 +710,7 @@ fn fig5_panels(c: &Characterization) -> Vec<Panel> {
                 points: err(&c.radar),
                 color: 0,
                 mark: Mark::LinePoints,
+                y_err: change_ci(&c.radar),
             }],
             vlines: gammas(c.gamma_r_hz, 16.0, "γ_r"),
             hlines: tolerance(&c.radar).into_iter().collect(),
@@ -717,6 +726,7 @@ fn fig5_panels(c: &Characterization) -> Vec<Panel> {
                 points: pow(&c.uwb),
                 color: 1,
                 mark: Mark::LinePoints,
+                y_err: Vec::new(),
             }],
             hlines: paper_power.clone(),
             ..Panel::default()
@@ -733,6 +743,7 @@ fn fig5_panels(c: &Characterization) -> Vec<Panel> {
                 points: pow(&c.radar),
                 color: 1,
                 mark: Mark::LinePoints,
+                y_err: Vec::new(),
             }],
             hlines: paper_power,
             ..Panel::default()

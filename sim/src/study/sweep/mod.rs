@@ -136,6 +136,17 @@ impl Setting {
         }
     }
 
+    /// One line: ASA's θ', d', T and γ's, or the fixed rates.
+    pub fn summary(&self) -> String {
+        match self {
+            Setting::Asa(p) => format!(
+                "ASA θ' {}°, d' {} m, T {} s, γ_u {} Hz, γ_r {} Hz",
+                p.theta_deg, p.near_m, p.period_s, p.uwb.gamma_hz, p.radar.gamma_hz
+            ),
+            Setting::Fixed { uwb_hz, radar_hz } => format!("fixed {uwb_hz} Hz / {radar_hz} Hz"),
+        }
+    }
+
     /// `asa` or `fixed`.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -591,6 +602,9 @@ pub struct PointResult {
     pub setting: Setting,
     /// RMSE of the primary estimator over scenarios × seeds, m.
     pub rmse: Stats,
+    /// Change in RMSE against the same scenarios and seeds at the maximum rates (10 Hz,
+    /// 130 Hz), m: paired, so its interval is that of the setting's effect.
+    pub rmse_change: Stats,
     /// Mean sensing energy of a run, J.
     pub sensing_j: f64,
     /// Mean of the runs' mean sensing power, W.
@@ -601,6 +615,14 @@ pub struct PointResult {
     pub pareto: bool,
 }
 
+impl PointResult {
+    /// Upper 95 % bound of the mean RMSE, m: the maximum-rate runs' mean plus the upper bound
+    /// of the paired change (= this point's mean plus the change's half-width).
+    pub fn rmse_upper95_m(&self) -> f64 {
+        self.rmse.mean + self.rmse_change.ci95_half_width.unwrap_or(0.0)
+    }
+}
+
 /// What a sweep found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepReport {
@@ -608,9 +630,13 @@ pub struct SweepReport {
     pub points: Vec<PointResult>,
     /// Indices of the Pareto front, by increasing energy.
     pub front: Vec<usize>,
-    /// Index of the recommended point: the lowest mean sensing energy with mean RMSE within
-    /// the budget; `None` if no point meets it.
+    /// Index of the recommended point: the lowest mean sensing energy whose upper 95 % bound
+    /// of the RMSE ([`PointResult::rmse_upper95_m`]) is within the budget; `None` if no point
+    /// meets it.
     pub recommended: Option<usize>,
+    /// Points the recommended one cannot be told apart from: within 5 % of its sensing
+    /// energy, with a 95 % interval of the paired RMSE difference to it that holds 0.
+    pub indistinct: Vec<usize>,
     /// The budget, m.
     pub budget_rmse_m: f64,
 }
@@ -621,11 +647,29 @@ impl SweepReport {
     pub fn recommendation(&self) -> String {
         if let Some(i) = self.recommended {
             let p = &self.points[i];
+            let change = &p.rmse_change;
+            let neighbours = if self.indistinct.is_empty() {
+                "none".to_string()
+            } else {
+                self.indistinct
+                    .iter()
+                    .map(|&k| format!("{k} ({})", self.points[k].setting.summary()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             format!(
-                "// Recommended (point {i}): mean RMSE {:.2} cm ≤ budget {:.2} cm at {:.2} J \
-                 sensing energy ({:.3} W, saving {:.1} % against maximum rates)\n{}",
-                p.rmse.mean * 100.0,
+                "// Recommended (point {i}): the cheapest whose upper 95 % bound of the mean RMSE \
+                 stays within the budget: {:.2} cm ≤ {:.2} cm (mean {:.2} cm; paired against \
+                 the same {} runs at the maximum rates: {:+.2} ± {:.2} cm), at {:.2} J sensing \
+                 energy ({:.3} W, saving {:.1} % against maximum rates)\n\
+                 // Cannot be told apart from it (within 5 % of its energy, paired RMSE \
+                 difference's 95 % interval holds 0): {neighbours}\n{}",
+                p.rmse_upper95_m() * 100.0,
                 self.budget_rmse_m * 100.0,
+                p.rmse.mean * 100.0,
+                change.n,
+                change.mean * 100.0,
+                change.ci95_half_width.unwrap_or(0.0) * 100.0,
                 p.sensing_j,
                 p.sensing_power_w,
                 p.sensing_saving * 100.0,
@@ -635,11 +679,11 @@ impl SweepReport {
             let best = self
                 .points
                 .iter()
-                .map(|p| p.rmse.mean)
+                .map(PointResult::rmse_upper95_m)
                 .fold(f64::INFINITY, f64::min);
             format!(
-                "// No grid point meets the budget of {:.2} cm mean RMSE (best: {:.2} cm): \
-                 raise the budget or widen the grid.\n",
+                "// No grid point's upper 95 % bound of the mean RMSE meets the budget of \
+                 {:.2} cm (best: {:.2} cm): raise the budget, add seeds or widen the grid.\n",
                 self.budget_rmse_m * 100.0,
                 best * 100.0
             )
@@ -713,8 +757,21 @@ pub fn run_sweep<F>(
 where
     F: Fn(&Scenario) -> Result<RunSummary, String> + Sync,
 {
+    // The grid, then the maximum rates unless the grid has them: every point pairs with them.
+    let reference = Setting::Fixed {
+        uwb_hz: UWB_MAX_HZ,
+        radar_hz: RADAR_MAX_HZ,
+    };
+    let mut settings: Vec<Setting> = spec.points.clone();
+    let reference_index = settings
+        .iter()
+        .position(|s| *s == reference)
+        .unwrap_or_else(|| {
+            settings.push(reference);
+            settings.len() - 1
+        });
     let mut jobs = Vec::new();
-    for (p, setting) in spec.points.iter().enumerate() {
+    for (p, setting) in settings.iter().enumerate() {
         for base in &spec.scenarios {
             for k in 0..spec.seeds {
                 let scenario = variant(base, Some(setting), k);
@@ -730,22 +787,31 @@ where
     }
     let summaries = run_jobs(&jobs, threads, &run)?;
     let per_point = spec.scenarios.len() * spec.seeds as usize;
+    let rmses: Vec<Vec<f64>> = (0..settings.len())
+        .map(|p| {
+            summaries[p * per_point..(p + 1) * per_point]
+                .iter()
+                .zip(&jobs[p * per_point..(p + 1) * per_point])
+                .map(|(s, j)| primary_rmse(s, &j.what))
+                .collect::<Result<_, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    let paired = |a: usize, b: usize| -> Option<Stats> {
+        let d: Vec<f64> = rmses[a].iter().zip(&rmses[b]).map(|(x, y)| x - y).collect();
+        Stats::of(&d)
+    };
+    let no_runs = |p: usize| SweepError::Run {
+        what: format!("grid point {p}"),
+        error: "no runs".into(),
+    };
     let mut points = Vec::with_capacity(spec.points.len());
     for (p, setting) in spec.points.iter().enumerate() {
         let runs = &summaries[p * per_point..(p + 1) * per_point];
-        let jobs = &jobs[p * per_point..(p + 1) * per_point];
-        let rmse: Vec<f64> = runs
-            .iter()
-            .zip(jobs)
-            .map(|(s, j)| primary_rmse(s, &j.what))
-            .collect::<Result<_, _>>()?;
         let mean = |f: fn(&RunSummary) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
         points.push(PointResult {
             setting: *setting,
-            rmse: Stats::of(&rmse).ok_or_else(|| SweepError::Run {
-                what: format!("grid point {p}"),
-                error: "no runs".into(),
-            })?,
+            rmse: Stats::of(&rmses[p]).ok_or_else(|| no_runs(p))?,
+            rmse_change: paired(p, reference_index).ok_or_else(|| no_runs(p))?,
             sensing_j: mean(|s| s.energy.sensing_j),
             sensing_power_w: mean(|s| s.energy.mean_sensing_power_w),
             sensing_saving: mean(|s| s.energy.sensing_saving),
@@ -757,8 +823,27 @@ where
     for &i in &front {
         points[i].pareto = true;
     }
+    let bounds: Vec<(f64, f64)> = points
+        .iter()
+        .map(|p| (p.sensing_j, p.rmse_upper95_m()))
+        .collect();
+    let recommended = recommend(&bounds, spec.budget_rmse_m);
+    let indistinct = recommended.map_or_else(Vec::new, |r| {
+        (0..points.len())
+            .filter(|&k| {
+                k != r
+                    && (points[k].sensing_j - points[r].sensing_j).abs()
+                        <= 0.05 * points[r].sensing_j
+                    && paired(k, r).is_some_and(|d| {
+                        d.ci95_half_width
+                            .is_some_and(|h| d.mean - h <= 0.0 && d.mean + h >= 0.0)
+                    })
+            })
+            .collect()
+    });
     let report = SweepReport {
-        recommended: recommend(&scores, spec.budget_rmse_m),
+        recommended,
+        indistinct,
         points,
         front,
         budget_rmse_m: spec.budget_rmse_m,
@@ -782,7 +867,7 @@ pub(crate) fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf
 }
 
 /// Header of `points.csv` and `pareto.csv`.
-const POINTS_HEADER: &str = "point,kind,theta_deg,near_m,period_s,uwb_min_hz,uwb_gamma_hz,uwb_max_hz,radar_min_hz,radar_gamma_hz,radar_max_hz,uwb_hz,radar_hz,runs,rmse_mean_m,rmse_ci95_m,sensing_j_mean,sensing_power_w_mean,sensing_saving_mean,pareto,recommended";
+const POINTS_HEADER: &str = "point,kind,theta_deg,near_m,period_s,uwb_min_hz,uwb_gamma_hz,uwb_max_hz,radar_min_hz,radar_gamma_hz,radar_max_hz,uwb_hz,radar_hz,runs,rmse_mean_m,rmse_ci95_m,rmse_change_mean_m,rmse_change_ci95_m,rmse_upper95_m,sensing_j_mean,sensing_power_w_mean,sensing_saving_mean,pareto,recommended";
 
 fn point_row(i: usize, p: &PointResult, recommended: bool) -> String {
     let opt = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
@@ -802,11 +887,14 @@ fn point_row(i: usize, p: &PointResult, recommended: bool) -> String {
         Setting::Fixed { uwb_hz, radar_hz } => format!(",,,,,,,,,{uwb_hz},{radar_hz}"),
     };
     format!(
-        "{i},{},{params},{},{},{},{},{},{},{},{}\n",
+        "{i},{},{params},{},{},{},{},{},{},{},{},{},{},{}\n",
         p.setting.kind(),
         p.rmse.n,
         p.rmse.mean,
         opt(p.rmse.ci95_half_width),
+        p.rmse_change.mean,
+        opt(p.rmse_change.ci95_half_width),
+        p.rmse_upper95_m(),
         p.sensing_j,
         p.sensing_power_w,
         p.sensing_saving,
@@ -830,12 +918,17 @@ fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(
     write_file(dir, "recommended.ron", report.recommendation().as_bytes())?;
 
     let cm = |p: &PointResult| (p.sensing_j, p.rmse.mean * 100.0);
+    let hw = |p: &PointResult| p.rmse_change.ci95_half_width.unwrap_or(0.0) * 100.0;
     let mut series = vec![
         Series {
-            label: format!("grid points ({})", report.points.len()),
+            label: format!(
+                "grid points ({}), bars: 95 % interval paired vs maximum rates",
+                report.points.len()
+            ),
             points: report.points.iter().map(cm).collect(),
             color: 6,
             mark: Mark::Points,
+            y_err: report.points.iter().map(hw).collect(),
         },
         Series {
             label: "Pareto front".into(),
@@ -846,6 +939,7 @@ fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(
                 .collect(),
             color: 0,
             mark: Mark::LinePoints,
+            y_err: Vec::new(),
         },
     ];
     if let Some(i) = report.recommended {
@@ -854,6 +948,7 @@ fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(
             points: vec![cm(&report.points[i])],
             color: 3,
             mark: Mark::Points,
+            y_err: vec![hw(&report.points[i])],
         });
     }
     let names: Vec<&str> = spec.scenarios.iter().map(|s| s.name.as_str()).collect();
