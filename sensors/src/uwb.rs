@@ -23,40 +23,45 @@ const SENSOR: &str = "dwm1001";
 /// Speed of light, m/s.
 pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
 
-/// Range bias vs received level (APS011 "Sources of error in DW1000 based two-way ranging",
-/// range-bias-vs-RSL curve, channel 5, 64 MHz PRF): `(dBm, m)`, interpolated linearly and held
-/// constant beyond the ends. End points from DESIGN.md (+11 cm at −93 dBm, −20 cm at −61 dBm);
-/// the points between follow the curve's shape and are approximate readings.
-const LEVEL_BIAS_TABLE: [(f64, f64); 9] = [
-    (-93.0, 0.11),
-    (-89.0, 0.08),
-    (-85.0, 0.05),
-    (-81.0, 0.01),
-    (-77.0, -0.04),
-    (-73.0, -0.09),
-    (-69.0, -0.14),
-    (-65.0, -0.18),
-    (-61.0, -0.20),
+/// Range bias vs received level at 64 MHz PRF, the DWM1001 firmware's setting (preamble
+/// codes 9–12 on channel 5): APS011 ("Sources of error in DW1000 based two-way ranging"),
+/// Table 2, 500 MHz channels, one value every 2 dBm from −93 to −61 dBm, m.
+const LEVEL_BIAS_64MHZ_M: [f64; 17] = [
+    0.081, 0.076, 0.071, 0.062, 0.049, 0.042, 0.035, 0.021, 0.0, -0.027, -0.051, -0.069, -0.082,
+    -0.093, -0.100, -0.105, -0.110,
 ];
 
-/// The APS011 range bias at received level `level_dbm`, m.
-pub fn level_bias_m(level_dbm: f64) -> f64 {
-    let (first, last) = (
-        LEVEL_BIAS_TABLE[0],
-        LEVEL_BIAS_TABLE[LEVEL_BIAS_TABLE.len() - 1],
-    );
-    if level_dbm <= first.0 {
-        return first.1;
-    }
-    if level_dbm >= last.0 {
-        return last.1;
-    }
-    LEVEL_BIAS_TABLE
-        .windows(2)
-        .find(|w| level_dbm <= w[1].0)
-        .map_or(last.1, |w| {
-            w[0].1 + (w[1].1 - w[0].1) * (level_dbm - w[0].0) / (w[1].0 - w[0].0)
-        })
+/// The same at 16 MHz PRF, m: APS011's end points (+11.0 cm at −93 dBm, −19.8 cm at
+/// −61 dBm, DESIGN.md); the values between are approximate readings of its curve.
+const LEVEL_BIAS_16MHZ_M: [f64; 17] = [
+    0.110, 0.095, 0.080, 0.065, 0.050, 0.030, 0.010, -0.015, -0.040, -0.065, -0.090, -0.115,
+    -0.140, -0.160, -0.180, -0.190, -0.198,
+];
+
+/// Received level of the tables' first entry, dBm, and their spacing, dB (APS011 Table 2).
+const LEVEL_BIAS_FIRST_DBM: f64 = -93.0;
+const LEVEL_BIAS_STEP_DB: f64 = 2.0;
+
+/// Pulse repetition frequency of the DW1000's preamble (the level bias depends on it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Prf {
+    /// 16 MHz.
+    Mhz16,
+    /// 64 MHz: the DWM1001 firmware's setting.
+    Mhz64,
+}
+
+/// The APS011 range bias at received level `level_dbm` for `prf`, m: the table interpolated
+/// linearly, held constant beyond its ends.
+pub fn level_bias_m(prf: Prf, level_dbm: f64) -> f64 {
+    let table: &[f64; 17] = match prf {
+        Prf::Mhz16 => &LEVEL_BIAS_16MHZ_M,
+        Prf::Mhz64 => &LEVEL_BIAS_64MHZ_M,
+    };
+    let at = ((level_dbm - LEVEL_BIAS_FIRST_DBM) / LEVEL_BIAS_STEP_DB).clamp(0.0, 16.0);
+    let i = (at as usize).min(15);
+    let f = at - i as f64;
+    table[i] + (table[i + 1] - table[i]) * f
 }
 
 /// DWM1001 parameters. `Default`: DW1000 datasheet rev 2.09 and user manual rev 2.11,
@@ -71,6 +76,9 @@ pub struct Dwm1001Params {
     pub quantum_m: f64,
     /// Apply the received-level range bias of APS011.
     pub level_bias: bool,
+    /// The preamble's PRF, which selects APS011's level-bias table (64 MHz: the DWM1001
+    /// firmware's setting).
+    pub prf: Prf,
     /// Transmit EIRP, dBm: the regulatory −41.3 dBm/MHz over the 499.2 MHz channel.
     pub tx_eirp_dbm: f64,
     /// Carrier frequency, Hz (channel 5: 6489.6 MHz, the DWM1001 default).
@@ -118,6 +126,7 @@ impl Default for Dwm1001Params {
             sigma_los_m: 0.05,
             quantum_m: SPEED_OF_LIGHT_MPS / (128.0 * 499.2e6),
             level_bias: true,
+            prf: Prf::Mhz64,
             tx_eirp_dbm: -41.3 + 10.0 * 499.2_f64.log10(),
             carrier_hz: 6489.6e6,
             reply_time_us: 300.0,
@@ -344,7 +353,7 @@ impl Dwm1001 {
             }
             let level = self.rx_level_dbm(d, atten);
             if self.p.level_bias {
-                bias += level_bias_m(level);
+                bias += level_bias_m(self.p.prf, level);
             }
             let raw = d + bias + self.clock_bias_m[i] + self.extra_bias_m[i] + var.sqrt() * n_range;
             let range_m = if self.p.quantum_m > 0.0 {
@@ -727,10 +736,26 @@ mod tests {
     }
 
     #[test]
-    fn level_bias_table_ends() {
-        assert_eq!(level_bias_m(-100.0), 0.11);
-        assert_eq!(level_bias_m(-50.0), -0.20);
-        assert!((level_bias_m(-91.0) - 0.095).abs() < 1e-12);
+    fn level_bias_is_aps011_at_every_tabulated_point_and_held_beyond() {
+        // APS011 Table 2, 64 MHz PRF, cm at −93, −91, …, −61 dBm.
+        let table_cm = [
+            8.1, 7.6, 7.1, 6.2, 4.9, 4.2, 3.5, 2.1, 0.0, -2.7, -5.1, -6.9, -8.2, -9.3, -10.0,
+            -10.5, -11.0,
+        ];
+        for (k, cm) in table_cm.iter().enumerate() {
+            let dbm = -93.0 + 2.0 * k as f64;
+            assert!(
+                (level_bias_m(Prf::Mhz64, dbm) - cm / 100.0).abs() < 1e-12,
+                "{dbm} dBm"
+            );
+        }
+        // Halfway between −77 and −75 dBm: (0.0 − 2.7)/2 cm.
+        assert!((level_bias_m(Prf::Mhz64, -76.0) + 0.0135).abs() < 1e-12);
+        assert_eq!(level_bias_m(Prf::Mhz64, -120.0), 0.081);
+        assert_eq!(level_bias_m(Prf::Mhz64, -40.0), -0.110);
+        // 16 MHz: APS011's end points.
+        assert_eq!(level_bias_m(Prf::Mhz16, -93.0), 0.110);
+        assert_eq!(level_bias_m(Prf::Mhz16, -61.0), -0.198);
     }
 
     #[test]
