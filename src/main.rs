@@ -65,8 +65,9 @@ enum Command {
         /// Worker threads (0: one per core).
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// With --characterize: double the seeds until every rate's 95 % interval of the
-        /// paired RMSE change is within the tolerance, or --max-seeds is reached.
+        /// With --characterize: double the seeds until γ is resolved (every rate's 95 %
+        /// interval of the paired RMSE change lies wholly below or wholly above the
+        /// tolerance), or --max-seeds is reached.
         #[arg(long, requires = "characterize")]
         until_resolved: bool,
         /// The cap of --until-resolved, seeds per scenario and rate.
@@ -88,8 +89,9 @@ enum Command {
         /// Folder holding the paper's scenario files.
         #[arg(long, value_name = "DIR", default_value = "scenarios")]
         scenarios: PathBuf,
-        /// Fig. 5: double the seeds until γ_u and γ_r are resolved (every 95 % interval of
-        /// the paired RMSE change within 1 cm), or --max-seeds is reached.
+        /// Fig. 5: double the seeds until γ_u and γ_r are resolved (every rate's 95 %
+        /// interval of the paired RMSE change wholly below or above 1 cm), or --max-seeds is
+        /// reached.
         #[arg(long)]
         until_resolved: bool,
         /// The cap of --until-resolved, seeds per rate.
