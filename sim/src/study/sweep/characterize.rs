@@ -20,9 +20,7 @@ use std::path::{Path, PathBuf};
 use feel_fusion::{AsaParams, EstimatorKind, RateParams};
 use serde::Deserialize;
 
-use super::{
-    Checker, Job, Setting, SweepError, asa_ron, primary_rmse, run_jobs, variant, write_file,
-};
+use super::{Checker, Setting, SweepError, asa_ron, paired_change, run_settings, write_file};
 use crate::error::{parse_ron, read_text};
 use crate::run::summary::RunSummary;
 use crate::scenario::spec::EstimatorSpec;
@@ -53,8 +51,8 @@ pub struct CharacterizeSpec {
     /// Runs per scenario and rate, ≥ 1.
     pub seeds: u32,
     /// Until-resolved mode: while a rate's 95 % interval of the paired RMSE change is wider
-    /// than the tolerance, the seeds double, up to this many (≥ `seeds`; `seeds` itself: a
-    /// single round).
+    /// than the tolerance, the seeds double, up to this many (`seeds` or fewer: a single
+    /// round).
     pub max_seeds: u32,
     /// UWB rates, Hz, ascending, without repeats, ending at [`UWB_MAX_HZ`] (the reference of
     /// γ_u); radar at [`RADAR_MAX_HZ`].
@@ -243,7 +241,7 @@ where
         run_round(spec, &settings, done..seeds, threads, &run, &mut runs)?;
         let mut result = score(spec, &settings, &runs)?;
         result.notes.extend(spread_note(&settings, &runs, &result));
-        let widest = widest_half_width(&result);
+        let widest = widest_open_rate(&result).map_or(0.0, |(_, _, h)| h);
         if widest == 0.0 || seeds >= spec.max_seeds {
             if spec.max_seeds > spec.seeds {
                 result.notes.push(if widest == 0.0 {
@@ -278,15 +276,29 @@ fn straddles(p: &CurvePoint, tolerance_m: f64) -> bool {
     })
 }
 
-/// The widest 95 % half-width of the paired RMSE change among the rates whose interval holds
-/// the tolerance, m (0 when none does: γ is resolved).
-fn widest_half_width(c: &Characterization) -> f64 {
-    c.uwb
+/// The rate of `curve` with the widest 95 % interval of the paired RMSE change among those
+/// whose interval holds the tolerance (the last of equals); `None` when none does.
+fn widest_open(curve: &[CurvePoint], tolerance_m: f64) -> Option<&CurvePoint> {
+    let half_width = |p: &CurvePoint| p.rmse_change.ci95_half_width.unwrap_or(0.0);
+    curve
         .iter()
-        .chain(&c.radar)
-        .filter(|p| straddles(p, c.tolerance_m))
-        .filter_map(|p| p.rmse_change.ci95_half_width)
-        .fold(0.0, f64::max)
+        .filter(|p| straddles(p, tolerance_m))
+        .max_by(|a, b| half_width(a).total_cmp(&half_width(b)))
+}
+
+/// The sensor and rate of the widest open interval over both curves (radar on a tie), and its
+/// half-width, m; `None` when γ is resolved.
+fn widest_open_rate(c: &Characterization) -> Option<(&'static str, &CurvePoint, f64)> {
+    let open = |sensor: &'static str, curve| {
+        let p: &CurvePoint = widest_open(curve, c.tolerance_m)?;
+        Some((sensor, p, p.rmse_change.ci95_half_width?))
+    };
+    let uwb = open("UWB", &c.uwb);
+    let radar = open("radar", &c.radar);
+    match (uwb, radar) {
+        (Some(u), Some(r)) => Some(if r.2 >= u.2 { r } else { u }),
+        (u, r) => u.or(r),
+    }
 }
 
 /// What the characterization keeps of one run.
@@ -317,33 +329,27 @@ fn run_round<F>(
 where
     F: Fn(&Scenario) -> Result<RunSummary, String> + Sync,
 {
-    let mut jobs = Vec::new();
-    for &(uwb_hz, radar_hz) in settings {
-        let setting = Setting::Fixed { uwb_hz, radar_hz };
-        for base in &spec.scenarios {
-            for k in seeds.clone() {
-                let scenario = variant(base, Some(&setting), k);
-                let what = format!(
-                    "characterization at f_u {uwb_hz} Hz, f_r {radar_hz} Hz, scenario {:?} seed index {k} (seed {})",
-                    base.name, scenario.seed
-                );
-                jobs.push(Job { scenario, what });
-            }
-        }
-    }
-    let summaries = run_jobs(&jobs, threads, run)?;
-    let per = spec.scenarios.len() * seeds.len();
-    for (k, figures) in runs.iter_mut().enumerate() {
-        for (summary, job) in summaries[k * per..(k + 1) * per]
-            .iter()
-            .zip(&jobs[k * per..(k + 1) * per])
-        {
-            figures.push(RunFigures {
-                rmse_m: primary_rmse(summary, &job.what)?,
-                max_error_m: summary.estimators.first().map_or(0.0, |e| e.max_error_m),
-                power_w: summary.energy.mean_sensing_power_w,
-            });
-        }
+    let fixed: Vec<Setting> = settings
+        .iter()
+        .map(|&(uwb_hz, radar_hz)| Setting::Fixed { uwb_hz, radar_hz })
+        .collect();
+    let label = |k: usize, _: &Setting| {
+        let (uwb_hz, radar_hz) = settings[k];
+        format!("characterization at f_u {uwb_hz} Hz, f_r {radar_hz} Hz")
+    };
+    let round = run_settings(&fixed, &spec.scenarios, seeds, threads, run, label)?;
+    for (figures, setting) in runs.iter_mut().zip(round) {
+        figures.extend(
+            setting
+                .rmse_m
+                .iter()
+                .zip(&setting.summaries)
+                .map(|(&rmse_m, s)| RunFigures {
+                    rmse_m,
+                    max_error_m: s.estimators.first().map_or(0.0, |e| e.max_error_m),
+                    power_w: s.energy.mean_sensing_power_w,
+                }),
+        );
     }
     Ok(())
 }
@@ -367,16 +373,7 @@ fn spread_note(
     runs: &[Vec<RunFigures>],
     c: &Characterization,
 ) -> Option<String> {
-    let (sensor, p) = c
-        .uwb
-        .iter()
-        .map(|p| ("UWB", p))
-        .chain(c.radar.iter().map(|p| ("radar", p)))
-        .filter(|(_, p)| straddles(p, c.tolerance_m))
-        .max_by(|a, b| {
-            let h = |p: &CurvePoint| p.rmse_change.ci95_half_width.unwrap_or(0.0);
-            h(a.1).total_cmp(&h(b.1))
-        })?;
+    let (sensor, p, _) = widest_open_rate(c)?;
     let setting = if sensor == "UWB" {
         (p.rate_hz, RADAR_MAX_HZ)
     } else {
@@ -417,8 +414,9 @@ fn score(
     for (k, setting) in settings.iter().enumerate() {
         let power = runs[k].iter().map(|r| r.power_w).sum::<f64>() / runs[k].len().max(1) as f64;
         let rmses = rmse_of(k);
-        let change: Vec<f64> = rmses.iter().zip(&reference).map(|(a, b)| a - b).collect();
-        let (Some(rmse), Some(rmse_change)) = (Stats::of(&rmses), Stats::of(&change)) else {
+        let (Some(rmse), Some(rmse_change)) =
+            (Stats::of(&rmses), paired_change(&rmses, &reference))
+        else {
             return Err(SweepError::Run {
                 what: format!("characterization at {setting:?}"),
                 error: "no runs".into(),
@@ -490,11 +488,8 @@ fn derive(uwb: Vec<CurvePoint>, radar: Vec<CurvePoint>, tolerance_m: f64) -> Cha
 /// half-width falls as 1/√n, so about n·(half-width/tolerance)² runs per rate would bring it
 /// within the tolerance.
 fn resolution_note(curve: &[CurvePoint], tolerance_m: f64, sensor: &str) -> Option<String> {
-    let (rate_hz, n, half_width) = curve
-        .iter()
-        .filter(|p| straddles(p, tolerance_m))
-        .filter_map(|p| Some((p.rate_hz, p.rmse_change.n, p.rmse_change.ci95_half_width?)))
-        .max_by(|a, b| a.2.total_cmp(&b.2))?;
+    let p = widest_open(curve, tolerance_m)?;
+    let (rate_hz, n, half_width) = (p.rate_hz, p.rmse_change.n, p.rmse_change.ci95_half_width?);
     let needed = (n as f64 * (half_width / tolerance_m).powi(2)).ceil();
     Some(format!(
         "{sensor}: the 95 % interval of the RMSE change against the maximum rate is up to \

@@ -580,6 +580,67 @@ where
     })
 }
 
+/// The runs of one setting over scenarios × seed indices, in the same order for every setting,
+/// so that two settings' runs pair.
+pub(crate) struct SettingRuns {
+    /// Each run's primary RMSE, m, checked to be finite.
+    pub(crate) rmse_m: Vec<f64>,
+    /// Each run's summary.
+    pub(crate) summaries: Vec<RunSummary>,
+}
+
+/// Runs every setting × scenario × seed index in `seeds` with `run` on `threads` threads
+/// (0: one per core). A run is named in errors as "`label(i, setting)`, scenario … seed index
+/// k (seed …)".
+pub(crate) fn run_settings<F>(
+    settings: &[Setting],
+    scenarios: &[Scenario],
+    seeds: std::ops::Range<u32>,
+    threads: usize,
+    run: &F,
+    label: impl Fn(usize, &Setting) -> String,
+) -> Result<Vec<SettingRuns>, SweepError>
+where
+    F: Fn(&Scenario) -> Result<RunSummary, String> + Sync,
+{
+    let mut jobs = Vec::new();
+    for (i, setting) in settings.iter().enumerate() {
+        let label = label(i, setting);
+        for base in scenarios {
+            for k in seeds.clone() {
+                let scenario = variant(base, Some(setting), k);
+                let what = format!(
+                    "{label}, scenario {:?} seed index {k} (seed {})",
+                    base.name, scenario.seed
+                );
+                jobs.push(Job { scenario, what });
+            }
+        }
+    }
+    let per = scenarios.len() * seeds.len();
+    let mut summaries = run_jobs(&jobs, threads, run)?.into_iter();
+    let mut jobs = jobs.iter();
+    settings
+        .iter()
+        .map(|_| {
+            let summaries: Vec<RunSummary> = summaries.by_ref().take(per).collect();
+            let rmse_m = summaries
+                .iter()
+                .zip(jobs.by_ref().take(per))
+                .map(|(s, j)| primary_rmse(s, &j.what))
+                .collect::<Result<_, _>>()?;
+            Ok(SettingRuns { rmse_m, summaries })
+        })
+        .collect()
+}
+
+/// Statistics of the paired differences `a[k] − b[k]` (the same scenario and seed in both);
+/// `None` when there are none.
+pub(crate) fn paired_change(a: &[f64], b: &[f64]) -> Option<Stats> {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    Stats::of(&d)
+}
+
 /// RMSE of the primary (first) estimator of a run, m, checked to be a finite number.
 pub(crate) fn primary_rmse(summary: &RunSummary, what: &str) -> Result<f64, SweepError> {
     match summary.estimators.first() {
@@ -770,47 +831,28 @@ where
             settings.push(reference);
             settings.len() - 1
         });
-    let mut jobs = Vec::new();
-    for (p, setting) in settings.iter().enumerate() {
-        for base in &spec.scenarios {
-            for k in 0..spec.seeds {
-                let scenario = variant(base, Some(setting), k);
-                let what = format!(
-                    "grid point {p} ({}), scenario {:?} seed index {k} (seed {})",
-                    setting.kind(),
-                    base.name,
-                    scenario.seed
-                );
-                jobs.push(Job { scenario, what });
-            }
-        }
-    }
-    let summaries = run_jobs(&jobs, threads, &run)?;
-    let per_point = spec.scenarios.len() * spec.seeds as usize;
-    let rmses: Vec<Vec<f64>> = (0..settings.len())
-        .map(|p| {
-            summaries[p * per_point..(p + 1) * per_point]
-                .iter()
-                .zip(&jobs[p * per_point..(p + 1) * per_point])
-                .map(|(s, j)| primary_rmse(s, &j.what))
-                .collect::<Result<_, _>>()
-        })
-        .collect::<Result<_, _>>()?;
-    let paired = |a: usize, b: usize| -> Option<Stats> {
-        let d: Vec<f64> = rmses[a].iter().zip(&rmses[b]).map(|(x, y)| x - y).collect();
-        Stats::of(&d)
-    };
+    let runs = run_settings(
+        &settings,
+        &spec.scenarios,
+        0..spec.seeds,
+        threads,
+        &run,
+        |p, setting| format!("grid point {p} ({})", setting.kind()),
+    )?;
+    let paired = |a: usize, b: usize| paired_change(&runs[a].rmse_m, &runs[b].rmse_m);
     let no_runs = |p: usize| SweepError::Run {
         what: format!("grid point {p}"),
         error: "no runs".into(),
     };
     let mut points = Vec::with_capacity(spec.points.len());
     for (p, setting) in spec.points.iter().enumerate() {
-        let runs = &summaries[p * per_point..(p + 1) * per_point];
-        let mean = |f: fn(&RunSummary) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
+        let summaries = &runs[p].summaries;
+        let mean = |f: fn(&RunSummary) -> f64| {
+            summaries.iter().map(f).sum::<f64>() / summaries.len() as f64
+        };
         points.push(PointResult {
             setting: *setting,
-            rmse: Stats::of(&rmses[p]).ok_or_else(|| no_runs(p))?,
+            rmse: Stats::of(&runs[p].rmse_m).ok_or_else(|| no_runs(p))?,
             rmse_change: paired(p, reference_index).ok_or_else(|| no_runs(p))?,
             sensing_j: mean(|s| s.energy.sensing_j),
             sensing_power_w: mean(|s| s.energy.mean_sensing_power_w),
