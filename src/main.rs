@@ -439,7 +439,7 @@ fn sweep(
         sweep::load_characterize(file)
             .and_then(|spec| {
                 let spec = sweep::CharacterizeSpec {
-                    max_seeds: max_seeds.map_or(spec.seeds, |m| m.max(spec.seeds)),
+                    max_seeds: max_seeds.unwrap_or(spec.seeds),
                     ..spec
                 };
                 sweep::characterize(&spec, out, threads, feel_sim::study::paper::simulate)

@@ -383,10 +383,11 @@ impl RadarLocalizer {
             "finite coordinates",
         )?;
         let fan = Fan::new(part.half_fov_deg.to_radians(), part.rays);
+        let keyed = Keyed::new(seed, "radar-processing");
         Ok(Self {
             model: NoiseModel::new(part),
-            rng: Keyed::new(seed, "radar-processing").draws(0, 0),
-            keyed: Keyed::new(seed, "radar-processing"),
+            rng: keyed.draws(0, 0),
+            keyed,
             map: RadarMap::new(map),
             ray_dirs: fan.directions(),
             fan,

@@ -47,7 +47,6 @@ pub struct FusionStage {
     next_asa_us: TimeUs,
     heading_at_last_asa: f64,
     rates_hz: (f64, f64),
-    nearest_m: Option<f64>,
 }
 
 impl FusionStage {
@@ -102,7 +101,6 @@ impl FusionStage {
             next_asa_us: calibration_us + asa_period_us,
             heading_at_last_asa: start_heading,
             rates_hz,
-            nearest_m: None,
         })
     }
 
@@ -117,8 +115,8 @@ impl FusionStage {
     }
 
     /// A radar cloud that reached the fusion core: localized with the primary heading of its
-    /// measurement instant, its fix goes to every estimator, its nearest distance to ASA.
-    /// Returns the localized frame.
+    /// measurement instant, its fix goes to every estimator, its nearest distance to ASA
+    /// (the last frame's is ASA's `d`). Returns the localized frame.
     pub fn on_radar(&mut self, cloud: RadarCloud) -> &RadarFrame {
         let heading = self.heading_at(cloud.t_us);
         self.frame = self.radar.process(cloud, heading);
@@ -127,7 +125,6 @@ impl FusionStage {
                 estimator.push_radar(fix);
             }
         }
-        self.nearest_m = self.frame.nearest_m;
         &self.frame
     }
 
@@ -176,7 +173,7 @@ impl FusionStage {
         let heading = self.estimators[0].heading_rad();
         let delta_theta = wrap_angle(heading - self.heading_at_last_asa).abs();
         self.heading_at_last_asa = heading;
-        self.rates_hz = asa.step(delta_theta, self.nearest_m);
+        self.rates_hz = asa.step(delta_theta, self.frame.nearest_m);
         self.next_asa_us += self.asa_period_us;
         Some(self.rates_hz)
     }
@@ -188,7 +185,7 @@ impl FusionStage {
 
     /// The latest nearest-obstacle distance from the radar, m.
     pub fn nearest_m(&self) -> Option<f64> {
-        self.nearest_m
+        self.frame.nearest_m
     }
 
     /// The estimators, the primary first.

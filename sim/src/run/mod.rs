@@ -126,7 +126,7 @@ pub fn run_with(
         fixed_rates_hz,
         calibration_us,
     )?;
-    let mut source = SimulatedSource::new(scenario, params, scenario.seed, fusion.rates_hz())?;
+    let mut source = SimulatedSource::new(scenario, params, fusion.rates_hz())?;
     let max_rates_hz = scenario.asa.map_or((UWB_MAX_HZ, RADAR_MAX_HZ), |p| {
         (p.uwb.max_hz, p.radar.max_hz)
     });

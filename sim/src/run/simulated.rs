@@ -60,15 +60,14 @@ pub struct SimulatedSource {
 }
 
 impl SimulatedSource {
-    /// The world of `scenario` with parts built from `params`, noise from `seed`, sensor clocks
-    /// starting at `uwb_hz` and `radar_hz`.
+    /// The world of `scenario` with parts built from `params`, noise from the scenario's seed,
+    /// sensor clocks starting at `uwb_hz` and `radar_hz`.
     pub fn new(
         scenario: &Scenario,
         params: &SensorParams,
-        seed: u64,
         (uwb_hz, radar_hz): (f64, f64),
     ) -> Result<Self, RunError> {
-        let scene = scenario.world.scene();
+        let (scene, seed) = (scenario.world.scene(), scenario.seed);
         let vehicle =
             VehicleSim::new(&scenario.drive()).map_err(|e| RunError::Vehicle(e.to_string()))?;
         let imu = Mpu6050::new(params.imu, seed)?;

@@ -286,7 +286,7 @@ where
         .cloned()
         .map_or_else(|| load(scenarios_dir, FIG5_SCENARIO), Ok)?;
     let spec = CharacterizeSpec {
-        max_seeds: fig5_max_seeds.max(seeds),
+        max_seeds: fig5_max_seeds,
         ..CharacterizeSpec::paper("paper Fig. 5", vec![fig5_base], seeds)
     };
     let characterization = characterize(&spec, out_dir, threads, &run)?;
