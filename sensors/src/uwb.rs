@@ -32,7 +32,8 @@ const LEVEL_BIAS_64MHZ_M: [f64; 17] = [
 ];
 
 /// The same at 16 MHz PRF, m: APS011's end points (+11.0 cm at −93 dBm, −19.8 cm at
-/// −61 dBm, DESIGN.md); the values between are approximate readings of its curve.
+/// −61 dBm, DESIGN.md); the values between are this model's earlier approximate readings of
+/// its curve, interpolated to the 2 dBm grid.
 const LEVEL_BIAS_16MHZ_M: [f64; 17] = [
     0.110, 0.095, 0.080, 0.065, 0.050, 0.030, 0.010, -0.015, -0.040, -0.065, -0.090, -0.115,
     -0.140, -0.160, -0.180, -0.190, -0.198,
@@ -325,9 +326,10 @@ impl Dwm1001 {
                 rng.random(),
                 rng.sample(StandardNormal),
             );
-            // The NLOS factor of this anchor's path from here, when it belongs to the place.
-            let place = self.multipath[i]
-                .map(|f| f.at(tag) * (1.0 + self.p.multipath_sample_spread * n_spread).max(0.0));
+            // The NLOS factor of this anchor's path from here, when it belongs to the place:
+            // evaluated at the first crossing (a clear path needs none).
+            let (field, spread) = (self.multipath[i], self.p.multipath_sample_spread);
+            let mut place: Option<f64> = None;
             let d = (anchor - tag).norm();
             let (mut bias, mut var, mut keep, mut atten, mut crossed) = (
                 0.0,
@@ -341,7 +343,12 @@ impl Dwm1001 {
                 // Per-crossing numbers refer to the nominal thickness; a shorter chord (a
                 // grazed corner) scales them down, furniture thicker than nominal is hollow.
                 let scale = (thickness_m / props.nominal_thickness_m).min(1.0);
-                let e: f64 = place.unwrap_or_else(|| rng.sample(Exp1));
+                let e: f64 = match field {
+                    Some(f) => {
+                        *place.get_or_insert_with(|| f.at(tag) * (1.0 + spread * n_spread).max(0.0))
+                    }
+                    None => rng.sample(Exp1),
+                };
                 bias += props.uwb_nlos_bias_mean_m * scale * e;
                 var += (props.uwb_nlos_sigma_m * scale).powi(2);
                 keep *= 1.0 - props.uwb_dropout_probability * scale;
