@@ -140,8 +140,12 @@ impl RadarProcessingParams {
 pub(super) struct PointNoise {
     /// Range variance, m².
     pub(super) range_var_m2: f64,
-    /// Azimuth variance, rad².
+    /// Azimuth variance of a single return's point, rad²: what decides whether the point
+    /// may pair with a surface near a corner.
     pub(super) azimuth_var_rad2: f64,
+    /// Azimuth variance the point carries in the match's weights, rad²: the single return's
+    /// plus the share of a merged cell (see `NoiseModel::merge_var_rad2`).
+    pub(super) weight_azimuth_var_rad2: f64,
 }
 
 impl PointNoise {
@@ -153,9 +157,13 @@ impl PointNoise {
     #[inline]
     pub(super) fn of(model: &NoiseModel, snr: f64, cos_azimuth: f64) -> Self {
         let inv_sqrt_snr = 1.0 / snr.max(f64::MIN_POSITIVE).sqrt();
+        let azimuth_var_rad2 = model
+            .reported_azimuth_terms(cos_azimuth)
+            .var_rad2(inv_sqrt_snr);
         Self {
             range_var_m2: model.range_var_m2(model.range_sigma_m(inv_sqrt_snr)),
-            azimuth_var_rad2: model.azimuth_terms(cos_azimuth).var_rad2(inv_sqrt_snr),
+            azimuth_var_rad2,
+            weight_azimuth_var_rad2: azimuth_var_rad2 + model.merge_var_rad2(cos_azimuth),
         }
     }
 }
@@ -744,7 +752,7 @@ impl RadarLocalizer {
                 }
                 let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
                 let var = n.dot(&radial).powi(2) * noise.range_var_m2
-                    + cross_n * cross_n * p.range_m * p.range_m * noise.azimuth_var_rad2
+                    + cross_n * cross_n * p.range_m * p.range_m * noise.weight_azimuth_var_rad2
                     + map_var;
                 info += n * n.transpose() / var;
                 grad += n * (e / var);

@@ -47,10 +47,12 @@ const CRLB_BIN_FACTOR: f64 = 0.551;
 
 /// The part's documented range and azimuth noise, from which the synthesis draws and by which
 /// the processing weights: range σ_r = 0.551·Δr/√SNR, reported on bins of Δr (variance
-/// σ_r² + Δr²/12); azimuth σ² = floor² + (0.551·res/c)²/SNR + (g/c)²/12, with res = 2/N the
-/// Rayleigh resolution of N virtual antennas and g = 2/N_fft the angle-FFT grid, both in
-/// sin φ, so both widen as 1/c, c = max(cos φ, 0.2), off boresight (c = 1 with
-/// `off_boresight_widening` off).
+/// σ_r² + Δr²/12); azimuth σ² = floor² + (0.551·res/c)²/SNR, reported on the angle-FFT grid
+/// (variance + (g/c)²/12), with res = 2/N the Rayleigh resolution of N virtual antennas and
+/// g = 2/N_fft the grid, both in sin φ, so both widen as 1/c, c = max(cos φ, 0.2), off
+/// boresight (c = 1 with `off_boresight_widening` off). The processing's weights add
+/// (res/c)²/12 when the part merges cells: a merged point's power-weighted angle lies
+/// anywhere in its cell.
 #[derive(Clone, Copy, Debug)]
 struct NoiseModel {
     /// Range resolution Δr, m.
@@ -61,6 +63,9 @@ struct NoiseModel {
     azimuth_floor2: f64,
     /// Variance of the angle-FFT grid at boresight g²/12, rad² (0 without the grid).
     grid_var_rad2: f64,
+    /// Variance of a merged point's angle within its cell at boresight res²/12, rad² (0
+    /// without cell merging).
+    merge_var_rad2: f64,
     /// Whether resolution and grid widen as 1/cos φ.
     widening: bool,
 }
@@ -68,7 +73,7 @@ struct NoiseModel {
 /// The azimuth noise terms at one azimuth (see [`NoiseModel`]), rad².
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct AzimuthTerms {
-    /// floor² + (g/c)²/12.
+    /// floor², plus (g/c)²/12 for a reported point.
     floor2: f64,
     /// (0.551·res/c)², to be divided by the SNR.
     crlb2: f64,
@@ -86,6 +91,11 @@ impl NoiseModel {
             azimuth_resolution_rad: p.azimuth_resolution_rad(),
             azimuth_floor2: p.azimuth_floor_deg.to_radians().powi(2),
             grid_var_rad2: grid * grid / 12.0,
+            merge_var_rad2: if p.merge_cells {
+                p.azimuth_resolution_rad().powi(2) / 12.0
+            } else {
+                0.0
+            },
             widening: p.off_boresight_widening,
         }
     }
@@ -103,18 +113,44 @@ impl NoiseModel {
         sigma_r_m * sigma_r_m + dr * dr / 12.0
     }
 
-    /// The azimuth noise terms at an azimuth of cosine `cos_azimuth`.
+    /// (1/c)², the widening off boresight at an azimuth of cosine `cos_azimuth`.
     #[inline]
-    fn azimuth_terms(&self, cos_azimuth: f64) -> AzimuthTerms {
-        let widen2 = if self.widening {
+    fn widen2(&self, cos_azimuth: f64) -> f64 {
+        if self.widening {
             1.0 / cos_azimuth.max(0.2).powi(2)
         } else {
             1.0
-        };
-        AzimuthTerms {
-            floor2: self.azimuth_floor2 + self.grid_var_rad2 * widen2,
-            crlb2: (CRLB_BIN_FACTOR * self.azimuth_resolution_rad).powi(2) * widen2,
         }
+    }
+
+    /// The azimuth noise terms a detection's estimate carries at an azimuth of cosine
+    /// `cos_azimuth`, before the part puts it on the angle-FFT grid: what the synthesis draws.
+    #[inline]
+    fn azimuth_terms(&self, cos_azimuth: f64) -> AzimuthTerms {
+        AzimuthTerms {
+            floor2: self.azimuth_floor2,
+            crlb2: (CRLB_BIN_FACTOR * self.azimuth_resolution_rad).powi(2)
+                * self.widen2(cos_azimuth),
+        }
+    }
+
+    /// The azimuth noise terms of a reported point at an azimuth of cosine `cos_azimuth`:
+    /// [`Self::azimuth_terms`] plus the grid's: the spread of a single return's point.
+    #[inline]
+    fn reported_azimuth_terms(&self, cos_azimuth: f64) -> AzimuthTerms {
+        let drawn = self.azimuth_terms(cos_azimuth);
+        AzimuthTerms {
+            floor2: drawn.floor2 + self.grid_var_rad2 * self.widen2(cos_azimuth),
+            ..drawn
+        }
+    }
+
+    /// The variance a merged point's angle adds at an azimuth of cosine `cos_azimuth`, rad²:
+    /// res²/12, a power-weighted angle anywhere in its cell. The host cannot tell merged points
+    /// from single ones, so it weights every point by it; 0 for a part that does not merge.
+    #[inline]
+    fn merge_var_rad2(&self, cos_azimuth: f64) -> f64 {
+        self.merge_var_rad2 * self.widen2(cos_azimuth)
     }
 }
 

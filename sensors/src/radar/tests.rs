@@ -491,10 +491,6 @@ fn invalid_rays_is_an_error() {
 /// Mean normalized estimation error squared (2 dof: 2 when the covariance is honest) of the
 /// fixes in the cluttered room with the IMU heading `heading_error_deg` off, for a radar told
 /// that its σ is `heading_sigma_deg`.
-///
-/// Cells unmerged: merged points sit off their surfaces by up to half a resolution cell, which
-/// the part's noise model (and so the covariance) leaves out; with them merged the honest
-/// NEES is 9.0 against 5.3 with an exact heading (a finding, not yet handled).
 fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
     let imu_error = ImuHeading {
         rad: heading_error_deg.to_radians(),
@@ -502,7 +498,7 @@ fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
         yaw_rate_radps: 0.0,
     };
     let radar = radar_in(
-        UNMERGED,
+        Awr1843Params::default(),
         RadarProcessingParams::default(),
         &cluttered(),
         (1.5, 4.0),
@@ -522,22 +518,25 @@ fn heading_error_nees(heading_error_deg: f64, heading_sigma_deg: f64) -> f64 {
 
 #[test]
 fn covariance_covers_the_heading_error() {
-    // A 1° heading error turns the cloud about the sensor: points 5 m away move 9 cm. With
-    // the heading's share in the covariance the errors are as consistent with it as with an
-    // exact heading; without, they are far outside it.
+    // A heading error turns the cloud about the sensor: by 1°, points 5 m away move 9 cm; by
+    // 3°, 26 cm. With the heading's share in the covariance the errors are as consistent
+    // with it as with an exact heading (2 degrees of freedom: an honest covariance gives 2);
+    // without, a 3° error is far outside it. A 1° error alone hides in the merged cells'
+    // share of every point's weight (4.1° of azimuth σ at boresight), and at 3° the share,
+    // linear in the heading, covers only part of the turned cloud's repairing.
     let exact = heading_error_nees(0.0, 0.0);
     let honest = heading_error_nees(1.0, 1.0);
-    let blind = heading_error_nees(1.0, 0.0);
-    eprintln!("NEES: exact heading {exact}, 1° off with σ 1° {honest}, without {blind}");
+    let honest_3 = heading_error_nees(3.0, 3.0);
+    let blind_3 = heading_error_nees(3.0, 0.0);
+    eprintln!(
+        "NEES: exact heading {exact}; 1° off with σ 1° {honest}; 3° off with σ 3° {honest_3}, \
+         without {blind_3}"
+    );
+    assert!((1.5..2.5).contains(&exact), "{exact}");
     assert!(honest < 1.25 * exact, "{honest} vs {exact}");
-    assert!(blind > 2.0 * exact, "{blind} vs {exact}");
+    assert!(blind_3 > 2.0 * exact, "{blind_3} vs {exact}");
+    assert!(honest_3 < 0.7 * blind_3, "{honest_3} vs {blind_3}");
 }
-
-/// The default part with every ray's return a point of its own (see [`heading_error_nees`]).
-const UNMERGED: Awr1843Params = Awr1843Params {
-    merge_cells: false,
-    ..Awr1843Params::DEFAULT
-};
 
 /// Starts 0.7–2.1 m from the truth (1.5, 4.0) in the cluttered room, in every direction but
 /// backwards.
@@ -555,13 +554,12 @@ const LOST_STARTS: [(f64, f64); 8] = [
 /// Over 1 s drives along y = 4 from (1.5, 4.0) by radars with processing parameters `q`
 /// that believe they start at each of `starts`, 20 seeds each: how many drives end within
 /// 10 cm, and how many fixes on the way were confidently wrong (more than 0.3 m and 4σ off).
-/// Cells unmerged (see [`heading_error_nees`]): with them merged, 74 confidently wrong.
 fn lost_drives(q: RadarProcessingParams, starts: &[(f64, f64)]) -> (usize, usize) {
     let (mut recovered, mut wrong) = (0, 0);
     for &start in starts {
         for seed in 1..=20 {
             let run = drive(
-                radar_in(UNMERGED, q, &cluttered(), start, seed),
+                radar_in(Awr1843Params::default(), q, &cluttered(), start, seed),
                 (1.5, 4.0),
                 0.0,
                 ImuHeading::exact(0.0),
@@ -779,10 +777,16 @@ fn point_noise_at_boresight_is_the_closed_form() {
     let dr = part.range_resolution_m;
     let sigma_r = 0.551 * dr / 100f64.sqrt();
     let range_var = sigma_r * sigma_r + dr * dr / 12.0;
-    // Floor, Cramér–Rao term of 8 antennas (2/8 rad) and the 64-bin grid (2/64)²/12.
+    // Floor, Cramér–Rao term of 8 antennas (2/8 rad) and the 64-bin grid (2/64)²/12; the
+    // weights add a merged cell's (2/8)²/12.
     let azimuth_var = part.azimuth_floor_deg.to_radians().powi(2)
         + (0.551 * 0.25f64).powi(2) / 100.0
         + (2.0f64 / 64.0).powi(2) / 12.0;
+    let weight_var = azimuth_var + 0.25f64.powi(2) / 12.0;
+    assert!(
+        (noise.weight_azimuth_var_rad2 - weight_var).abs() < 1e-12 * weight_var,
+        "{noise:?} vs {weight_var}"
+    );
     assert!(
         (noise.range_var_m2 - range_var).abs() < 1e-12 * range_var,
         "{noise:?} vs {range_var}"
