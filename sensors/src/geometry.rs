@@ -428,6 +428,31 @@ impl NearestHit {
     }
 }
 
+impl Scene {
+    /// Distance from `p` to the nearest surface (wall, outline edge or circle), m; infinite in
+    /// an empty scene. Brute force over every primitive: for checks, not the hot path.
+    pub fn distance_to_surface(&self, p: Point2<f64>) -> f64 {
+        let to_segment = |a: Point2<f64>, b: Point2<f64>| {
+            let ab = b - a;
+            let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            (p - (a + ab * t)).norm()
+        };
+        let walls = self.segments.iter().map(|s| to_segment(s.a, s.b));
+        let edges = self.polygons.iter().flat_map(|poly| {
+            let n = poly.points.len();
+            (0..n).map(move |i| to_segment(poly.points[i], poly.points[(i + 1) % n]))
+        });
+        let discs = self
+            .circles
+            .iter()
+            .map(|c| ((p - c.center).norm() - c.radius_m).abs());
+        walls
+            .chain(edges)
+            .chain(discs)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 impl Geometry for Scene {
     fn ray_cast(&self, origin: Point2<f64>, dir: Vector2<f64>, max_m: f64) -> Option<RayHit> {
         let mut nearest = NearestHit::new(origin, dir, max_m);

@@ -73,28 +73,6 @@ fn moving(x: f64, y: f64, heading: f64, speed: f64, t_us: u64) -> GroundTruth {
     }
 }
 
-/// Distance from `p` to the nearest surface of `scene` (brute force, independent of the fan).
-fn surface_distance(scene: &Scene, p: Point2<f64>) -> f64 {
-    let seg = |a: Point2<f64>, b: Point2<f64>| {
-        let ab = b - a;
-        let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-        (p - (a + ab * t)).norm()
-    };
-    let walls = scene.segments.iter().map(|s| seg(s.a, s.b));
-    let edges = scene.polygons.iter().flat_map(|poly| {
-        (0..poly.points.len())
-            .map(move |i| seg(poly.points[i], poly.points[(i + 1) % poly.points.len()]))
-    });
-    let discs = scene
-        .circles
-        .iter()
-        .map(|c| ((p - c.center).norm() - c.radius_m).abs());
-    walls
-        .chain(edges)
-        .chain(discs)
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// Four-σ position tolerance of a point: half a range bin plus the documented azimuth noise
 /// (floor and Cramér–Rao term at the point's SNR, resolution widened by 1/cos 60° at worst).
 fn tolerance(p: &Awr1843Params, point: &RadarPoint) -> f64 {
@@ -125,7 +103,7 @@ fn points_lie_on_surfaces_or_are_flagged() {
             }
             real += 1;
             let w = point.world_position(truth.position_m, truth.heading_rad);
-            let d = surface_distance(&scene, w);
+            let d = scene.distance_to_surface(w);
             assert!(
                 d <= tolerance(&p, &point),
                 "frame {k}: {point:?} at {w} is {d} m from any surface"
@@ -209,7 +187,7 @@ fn velocity_rmse(speed: f64) -> f64 {
         // there the rays merge into a few points whose Doppler and azimuth disagree by an
         // error that grows with the speed, and one such frame (0.5 mm from a plant, 0.4 m/s
         // off) dominated the RMSE.
-        if surface_distance(&scene, truth.position_m) < FOOTPRINT_CLEARANCE_M {
+        if scene.distance_to_surface(truth.position_m) < FOOTPRINT_CLEARANCE_M {
             continue;
         }
         k += 1;
@@ -644,7 +622,7 @@ fn false_alarms_are_not_obstacles() {
         ..Awr1843Params::default()
     };
     let at = Point2::new(3.0, 4.0);
-    let true_nearest = surface_distance(&scene, at);
+    let true_nearest = scene.distance_to_surface(at);
     let mut radar = radar_in(p, RadarProcessingParams::default(), &scene, (at.x, at.y), 5);
     // Nearer than a range bin and a half of noise short of the nearest surface in view.
     let too_near = true_nearest - 0.06;
@@ -971,7 +949,7 @@ mod walking_person {
         for k in 0..800u64 {
             let speed = if k % 2 == 0 { 0.33 } else { 1.11 };
             let truth = random_pose(&mut rng, speed, k * 7_692);
-            if surface_distance(&scene, truth.position_m) < FOOTPRINT_CLEARANCE_M {
+            if scene.distance_to_surface(truth.position_m) < FOOTPRINT_CLEARANCE_M {
                 continue;
             }
             let frame = radar.frame(&truth, ImuHeading::exact(truth.heading_rad));

@@ -9,6 +9,7 @@ use feel_fusion::{Fix, ImuSample, TimeUs};
 use feel_sensors::GroundTruth;
 use feel_sensors::radar::RadarFrame;
 use feel_sensors::uwb::UwbMeasurement;
+use nalgebra::Point2;
 
 use feel_capture::samples::{Record, TruthRow};
 use feel_sensors::Scene;
@@ -243,12 +244,13 @@ impl Observer for SamplesWriter {
     fn radar(
         &mut self,
         t_us: TimeUs,
-        truth: &GroundTruth,
+        _truth: &GroundTruth,
+        (radar_position, radar_heading): (Point2<f64>, f64),
         frame: &RadarFrame,
     ) -> Result<(), ObserveError> {
-        // Points in the world frame, placed with the true pose at measurement time.
+        // Points in the world frame, placed with the radar's true pose at measurement time.
         for p in &frame.points {
-            let w = p.world_position(truth.position_m, truth.heading_rad);
+            let w = p.world_position(radar_position, radar_heading);
             self.radar_points.line(format_args!(
                 "{t_us},{:.4},{:.4},{:.4},{:.1},{}\n",
                 w.x,

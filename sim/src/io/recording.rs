@@ -91,7 +91,8 @@ impl Observer for RecordingObserver {
     fn radar(
         &mut self,
         t_us: TimeUs,
-        truth: &GroundTruth,
+        _truth: &GroundTruth,
+        (radar_position, radar_heading): (Point2<f64>, f64),
         frame: &RadarFrame,
     ) -> Result<(), ObserveError> {
         self.recorder.set_time(t_us);
@@ -108,7 +109,7 @@ impl Observer for RecordingObserver {
             }));
         let fix = frame.fix.map(|f| point(f.position_m));
         self.recorder
-            .log_radar(truth.position_m, truth.heading_rad, &self.points, fix)
+            .log_radar(radar_position, radar_heading, &self.points, fix)
             .map_err(observe)
     }
 

@@ -197,6 +197,7 @@ pub fn drive(
     }
     let steer_by_estimate = scenario.control == ControlSource::Estimate;
     let has_truth = source.has_truth();
+    let radar_mount = source.radar_mount();
     let mut profiler = Profiler::new(profile);
     let mut tick: u64 = 0;
     loop {
@@ -216,8 +217,10 @@ pub fn drive(
             let frame = fusion.on_radar(radar.sample);
             metrics.radar_sample();
 
+            let radar_pose =
+                radar_mount.sensor_pose((radar.truth.position_m, radar.truth.heading_rad));
             for observer in observers.iter_mut() {
-                observer.radar(radar.arrival_us, &radar.truth, frame)?;
+                observer.radar(radar.arrival_us, &radar.truth, radar_pose, frame)?;
             }
         }
         profiler.lap(Part::Radar);

@@ -84,12 +84,14 @@ pub trait Observer {
     ) -> Result<(), ObserveError> {
         Ok(())
     }
-    /// A radar frame, when it reaches the fusion core at `t_us`; `truth` is the state at
-    /// measurement time.
+    /// A radar frame, when it reaches the fusion core at `t_us`; `truth` is the vehicle's
+    /// state at measurement time and `radar_pose` the radar's then (position m, boresight
+    /// heading rad: the vehicle's pose and the mount as it is), from which its points lie.
     fn radar(
         &mut self,
         _t_us: TimeUs,
         _truth: &GroundTruth,
+        _radar_pose: (Point2<f64>, f64),
         _frame: &RadarFrame,
     ) -> Result<(), ObserveError> {
         Ok(())

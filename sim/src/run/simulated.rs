@@ -266,6 +266,10 @@ impl Source for SimulatedSource {
         &self.scene
     }
 
+    fn radar_mount(&self) -> MountPose {
+        self.mount_installed
+    }
+
     fn collisions(&self) -> u32 {
         self.vehicle.collisions()
     }

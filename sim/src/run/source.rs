@@ -7,7 +7,7 @@
 //! is another.
 
 use feel_fusion::{ImuSample, TimeUs};
-use feel_sensors::radar::{RadarCloud, RadarFrame};
+use feel_sensors::radar::{MountPose, RadarCloud, RadarFrame};
 use feel_sensors::uwb::UwbMeasurement;
 use feel_sensors::{GroundTruth, Moving, Scene};
 use nalgebra::Point2;
@@ -70,6 +70,10 @@ pub trait Source {
     fn finished(&self) -> bool;
     /// What the sensors see (the room as built; for a capture, its map).
     fn scene(&self) -> &Scene;
+    /// The radar's pose on the vehicle as it is: the installed one of a simulated site, the
+    /// calibrated one of a capture (the only one known). Places the reported points in the
+    /// world for the outputs.
+    fn radar_mount(&self) -> MountPose;
     /// Collisions of the vehicle so far.
     fn collisions(&self) -> u32;
     /// The people and carts in the world now, as the sensors see them (empty: none, or a

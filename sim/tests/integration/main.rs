@@ -19,6 +19,7 @@ mod run_common_random;
 mod run_faults;
 mod run_fusion_stage;
 mod run_movers;
+mod run_radar_pose;
 mod run_scenarios;
 mod site_as_built;
 mod sweep_characterize;

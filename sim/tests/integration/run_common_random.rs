@@ -12,6 +12,7 @@ use feel_sensors::radar::{RadarFrame, RadarPoint};
 use feel_sensors::uwb::{AnchorRange, UwbMeasurement};
 use feel_sim::run::{ObserveError, Observer, run};
 use feel_sim::scenario::{ControlSource, SensorSettings, load_scenario};
+use nalgebra::Point2;
 
 /// Per measurement instant, µs: the UWB ranges and the radar points.
 #[derive(Default)]
@@ -25,7 +26,13 @@ impl Observer for ByInstant {
         self.ranges.insert(at.t_us, m.ranges.clone());
         Ok(())
     }
-    fn radar(&mut self, _: TimeUs, at: &GroundTruth, f: &RadarFrame) -> Result<(), ObserveError> {
+    fn radar(
+        &mut self,
+        _: TimeUs,
+        at: &GroundTruth,
+        _: (Point2<f64>, f64),
+        f: &RadarFrame,
+    ) -> Result<(), ObserveError> {
         self.points.insert(at.t_us, f.points.clone());
         Ok(())
     }

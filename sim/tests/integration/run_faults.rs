@@ -10,6 +10,7 @@ use feel_sensors::radar::RadarFrame;
 use feel_sensors::uwb::UwbMeasurement;
 use feel_sim::run::{ObserveError, Observer, run};
 use feel_sim::{Fault, RunSummary, Scenario, load_scenario};
+use nalgebra::Point2;
 
 fn base() -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/e1-straight-high.ron");
@@ -35,7 +36,13 @@ impl Observer for Delivered {
             .extend(m.ranges.iter().map(|r| (at.t_us, r.anchor, r.range_m)));
         Ok(())
     }
-    fn radar(&mut self, _: TimeUs, at: &GroundTruth, _: &RadarFrame) -> Result<(), ObserveError> {
+    fn radar(
+        &mut self,
+        _: TimeUs,
+        at: &GroundTruth,
+        _: (Point2<f64>, f64),
+        _: &RadarFrame,
+    ) -> Result<(), ObserveError> {
         self.radar_meas_us.push(at.t_us);
         Ok(())
     }

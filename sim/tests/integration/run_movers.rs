@@ -144,7 +144,13 @@ fn a_person_on_an_anchors_line_of_sight_changes_that_anchors_ranges_and_no_other
 struct EgoErrors(Vec<f64>);
 
 impl Observer for EgoErrors {
-    fn radar(&mut self, _: TimeUs, at: &GroundTruth, f: &RadarFrame) -> Result<(), ObserveError> {
+    fn radar(
+        &mut self,
+        _: TimeUs,
+        at: &GroundTruth,
+        _: (Point2<f64>, f64),
+        f: &RadarFrame,
+    ) -> Result<(), ObserveError> {
         if let Some(v) = f.velocity_mps {
             self.0.push((v - at.velocity_mps).norm());
         }

@@ -19,7 +19,7 @@ use feel_capture::samples::{self, RadarFixRow, RangeRow, TruthRow, UwbFixRow};
 use feel_capture::timeline::Timeline;
 use feel_capture::{CaptureError, ParseError, imu};
 use feel_fusion::{Fix, ImuSample, TimeUs};
-use feel_sensors::radar::RadarFrame;
+use feel_sensors::radar::{MountPose, RadarFrame};
 use feel_sensors::uwb::{AnchorRange, UwbMeasurement};
 use feel_sensors::{GroundTruth, Moving, Scene};
 use nalgebra::{Point2, Vector2};
@@ -925,6 +925,10 @@ impl Source for ReplaySource<'_> {
 
     fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    fn radar_mount(&self) -> MountPose {
+        self.capture.scenario.parameters.sensors.mount.calibrated()
     }
 
     fn collisions(&self) -> u32 {
