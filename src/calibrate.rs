@@ -15,7 +15,9 @@ use feel_sim::study::calibrate::{self, CalibrateError, Calibration, imu, radar, 
 pub struct Common {
     /// Write the fitted model parameters to FILE: `(imu: (field: value, ...))` with the Rust
     /// field names, each under a comment with its 1σ uncertainty and source; a scenario
-    /// names it in `sensors: (file: "...")`.
+    /// names it in `sensors: (file: "...")`. An existing FILE keeps its other sections (so
+    /// `calibrate imu` and `calibrate uwb` into one FILE make one parameter file); this
+    /// sensor's section is replaced.
     #[arg(long, value_name = "PARAMS.ron")]
     pub out: Option<PathBuf>,
     /// Write the report (every figure, the fields, what was not determined) as JSON to FILE.
@@ -256,7 +258,17 @@ pub fn calibrate(command: &CalibrateCommand) -> ExitCode {
             let line: Vec<String> = std::iter::once("feel".to_owned())
                 .chain(std::env::args().skip(1))
                 .collect();
-            let ron = calibrate::params_ron(std::slice::from_ref(&cal), &line.join(" "));
+            let command = line.join(" ");
+            // A file that holds other sections (another sensor's calibration, hand-entered
+            // figures) keeps them: only this sensor's section is replaced.
+            let ron = match std::fs::read_to_string(path) {
+                Ok(existing) => calibrate::merge_params_ron(&existing, &cal, &command)
+                    .map_err(|why| format!("{}: {why}; not overwritten", path.display()))?,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    calibrate::params_ron(std::slice::from_ref(&cal), &command)
+                }
+                Err(e) => return Err(format!("{}: {e}", path.display())),
+            };
             AtomicFile::write_all(path, ron.as_bytes()).map_err(|e| e.to_string())?;
             written.push(path.clone());
         }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use feel_sim::run::{run, run_with};
 use feel_sim::scenario::params::SensorParams;
+use feel_sim::study::calibrate::{Calibration, Estimate, Param, merge_params_ron, params_ron};
 use feel_sim::{check_file, load_scenario};
 
 fn repo(path: &str) -> PathBuf {
@@ -331,4 +332,55 @@ fn an_override_is_what_the_run_uses() {
         ),
         "σ 0.2 m changes the figures"
     );
+}
+
+/// A calibration of `sensor` that determined `field` = `value`.
+fn calibration(sensor: &'static str, field: &'static str, value: f64) -> Calibration {
+    let mut c = Calibration::new(sensor, "Params", std::iter::empty());
+    c.params.push(Param {
+        field,
+        estimate: Estimate::new(value, value / 100.0),
+        unit: "",
+        source: "test".into(),
+    });
+    c
+}
+
+#[test]
+fn calibrations_into_one_file_keep_each_others_sections() {
+    // `feel calibrate imu --out p.ron`, then `calibrate uwb --out p.ron` on the same file,
+    // then the UWB again with a new figure: one file with both sections, the second UWB
+    // figure replacing the first, and a hand-entered radar section kept as written.
+    let imu = calibration("imu", "accel_noise_ug_rthz", 450.0);
+    let mut text = params_ron(&[imu], "feel calibrate imu a.csv");
+    text = text.replacen(
+        "(\n",
+        "(\n    // measured by hand\n    radar: (azimuth_floor_deg: 1.5),\n",
+        1,
+    );
+    for sigma in [0.1, 0.07] {
+        let uwb = calibration("uwb", "sigma_los_m", sigma);
+        text = merge_params_ron(&text, &uwb, "feel calibrate uwb b.lec").unwrap();
+    }
+    assert_eq!(
+        text.matches("// feel calibrate uwb b.lec\n").count(),
+        1,
+        "{text}"
+    );
+    assert_eq!(text.matches("sigma_los_m").count(), 1, "{text}");
+    assert!(text.contains("// measured by hand"), "{text}");
+    let path = write(
+        "merged",
+        &[
+            ("s.ron", &scenario("    sensors: \"hw/p.ron\",")),
+            ("hw/p.ron", &text),
+        ],
+    );
+    let p = load_scenario(&path).unwrap().parameters.sensors;
+    assert_eq!(p.imu.accel_noise_ug_rthz, 450.0);
+    assert_eq!(p.uwb.sigma_los_m, 0.07);
+    assert_eq!(p.radar.azimuth_floor_deg, 1.5);
+    // A file that is not a parameter file is refused, not overwritten.
+    let uwb = calibration("uwb", "sigma_los_m", 0.07);
+    assert!(merge_params_ron("[1, 2]", &uwb, "c").is_err());
 }

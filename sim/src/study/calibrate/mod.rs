@@ -11,7 +11,8 @@
 //! Every figure is an [`Estimate`] with its 1σ uncertainty; what a capture cannot determine
 //! is listed in [`Calibration::undetermined`]. [`params_ron`] writes the determined model
 //! fields as `(imu: (…), uwb: (…), radar: (…))`, a comment above each with its uncertainty
-//! and source. Method and limits: docs/replay.md, "Calibrating from a capture".
+//! and source; [`merge_params_ron`] puts one sensor's section into an existing file.
+//! Method and limits: docs/replay.md, "Calibrating from a capture".
 
 pub mod allan;
 pub mod imu;
@@ -20,6 +21,8 @@ pub mod uwb;
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+
+use crate::scenario::overlay::Node;
 
 /// A measured figure and its 1σ uncertainty, in the figure's units.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -205,23 +208,79 @@ pub fn params_ron(calibrations: &[Calibration], command: &str) -> String {
         "// {command}\n// Model parameters fitted from captures; fields not listed keep their defaults.\n// Each comment: the 1σ uncertainty, the captures and the method (docs/replay.md).\n(\n"
     );
     for c in calibrations {
-        let _ = writeln!(out, "    {}: (", c.sensor);
-        for p in &c.params {
-            let d = decimals(p.estimate.sigma).max(1);
-            let _ = writeln!(
-                out,
-                "        // ±{:.d$} {} (1σ); {}\n        {}: {:.d$},",
-                p.estimate.sigma,
-                p.unit,
-                p.source.replace('\n', " "),
-                p.field,
-                p.estimate.value
-            );
-        }
-        out.push_str("    ),\n");
+        let _ = writeln!(out, "    {}: {},", c.sensor, section_value(c));
     }
     out.push_str(")\n");
     out
+}
+
+/// The value of `c`'s section: `(` and, per field determined, a comment with its 1σ and
+/// source over `field: value,`, then `)` (indented for a section of the file's root).
+fn section_value(c: &Calibration) -> String {
+    let mut out = String::from("(\n");
+    for p in &c.params {
+        let d = decimals(p.estimate.sigma).max(1);
+        let _ = writeln!(
+            out,
+            "        // ±{:.d$} {} (1σ); {}\n        {}: {:.d$},",
+            p.estimate.sigma,
+            p.unit,
+            p.source.replace('\n', " "),
+            p.field,
+            p.estimate.value
+        );
+    }
+    out.push_str("    )");
+    out
+}
+
+/// `existing` (a parameter file's text) with `calibration`'s section put in: the section of
+/// the same name replaced whole, or added at the end; every other section, and the comments
+/// outside the replaced section, kept as written; `command` added to the head (once). Errors say
+/// why `existing` is not a parameter file `(imu: (…), …)`.
+pub fn merge_params_ron(
+    existing: &str,
+    calibration: &Calibration,
+    command: &str,
+) -> Result<String, String> {
+    let root = Node::parse(existing);
+    let Some(fields) = &root.fields else {
+        return Err(
+            "not a parameter file `(imu: (...), uwb: (...), ...)`: it does not parse as one".into(),
+        );
+    };
+    let offset = |text: &str| text.as_ptr().addr() - existing.as_ptr().addr();
+    let value = section_value(calibration);
+    let merged =
+        if let Some((_, section)) = fields.iter().rev().find(|(k, _)| *k == calibration.sensor) {
+            let start = offset(section.text);
+            format!(
+                "{}{value}{}",
+                &existing[..start],
+                &existing[start + section.text.len()..]
+            )
+        } else {
+            let close = existing
+                .rfind(')')
+                .ok_or("not a parameter file: no closing `)`")?;
+            let body = existing[..close].trim_end();
+            let comma = if body.ends_with(',') || body.ends_with('(') {
+                ""
+            } else {
+                ","
+            };
+            format!(
+                "{body}{comma}\n    {}: {value},\n{}",
+                calibration.sensor,
+                &existing[close..]
+            )
+        };
+    let head = format!("// {command}\n");
+    Ok(if merged.lines().any(|l| l == head.trim_end()) {
+        merged
+    } else {
+        head + &merged
+    })
 }
 
 /// Why a calibration could not be made.
