@@ -237,11 +237,44 @@ fn motion(truth: &Path, frame_period_ms: f64, t0: f64) -> Result<radar::Motion, 
     })
 }
 
+/// The parameter file to write at `path` for `cal`: a new file, or the existing one with
+/// `cal`'s section put in (a file that holds other sections, another sensor's calibration or
+/// hand-entered figures, keeps them); an error names the file that cannot be read or is not
+/// a parameter file.
+fn params_text(path: &Path, cal: &Calibration) -> Result<String, String> {
+    let line: Vec<String> = std::iter::once("feel".to_owned())
+        .chain(std::env::args().skip(1))
+        .collect();
+    let command = line.join(" ");
+    match std::fs::read_to_string(path) {
+        Ok(existing) => calibrate::merge_params_ron(&existing, cal, &command)
+            .map_err(|why| format!("{}: {why}; left as it is", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            Ok(calibrate::params_ron(std::slice::from_ref(cal), &command))
+        }
+        Err(e) => Err(format!("{}: {e}", path.display())),
+    }
+}
+
 /// Runs `feel calibrate`: 0 on success, 2 on bad input, 1 when an output cannot be written.
 pub fn calibrate(command: &CalibrateCommand) -> ExitCode {
     let analysed = analyse(command);
     let (cal, common, plot) = match analysed {
         Ok(done) => done,
+        Err(err) => {
+            eprintln!("error: {err}");
+            return ExitCode::from(2);
+        }
+    };
+    // The parameter file's text first: an existing file that is not a parameter file is bad
+    // input, refused before anything is written.
+    let params = match common
+        .out
+        .as_deref()
+        .map(|path| params_text(path, &cal))
+        .transpose()
+    {
+        Ok(params) => params,
         Err(err) => {
             eprintln!("error: {err}");
             return ExitCode::from(2);
@@ -254,21 +287,7 @@ pub fn calibrate(command: &CalibrateCommand) -> ExitCode {
         if let Some(dir) = plot {
             written.extend(imu::plot(&cal, dir).map_err(|e| e.to_string())?);
         }
-        if let Some(path) = &common.out {
-            let line: Vec<String> = std::iter::once("feel".to_owned())
-                .chain(std::env::args().skip(1))
-                .collect();
-            let command = line.join(" ");
-            // A file that holds other sections (another sensor's calibration, hand-entered
-            // figures) keeps them: only this sensor's section is replaced.
-            let ron = match std::fs::read_to_string(path) {
-                Ok(existing) => calibrate::merge_params_ron(&existing, &cal, &command)
-                    .map_err(|why| format!("{}: {why}; not overwritten", path.display()))?,
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                    calibrate::params_ron(std::slice::from_ref(&cal), &command)
-                }
-                Err(e) => return Err(format!("{}: {e}", path.display())),
-            };
+        if let (Some(path), Some(ron)) = (&common.out, &params) {
             AtomicFile::write_all(path, ron.as_bytes()).map_err(|e| e.to_string())?;
             written.push(path.clone());
         }

@@ -643,6 +643,28 @@ fn calibrate_uwb_writes_the_parameter_file_and_bad_input_exits_2() {
     let file = std::fs::read_to_string(&params).unwrap();
     assert!(file.contains("    uwb: (\n"), "{file}");
     assert!(file.contains("sigma_los_m: 0.016"), "{file}");
+    // Into a file that is not a parameter file: exit 2, the file as it was.
+    let other = dir.join("notes.ron");
+    std::fs::write(&other, "[1, 2]\n").unwrap();
+    let calibrate_into = |into: &Path| {
+        feel(&[
+            "calibrate",
+            "uwb",
+            log.to_str().unwrap(),
+            "--tag",
+            "0,0,0",
+            "--out",
+            into.to_str().unwrap(),
+        ])
+    };
+    let out = calibrate_into(&other);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("notes.ron: not a parameter file"));
+    assert_eq!(std::fs::read_to_string(&other).unwrap(), "[1, 2]\n");
+    // Into the file again: one UWB section still.
+    assert!(calibrate_into(&params).status.success());
+    let again = std::fs::read_to_string(&params).unwrap();
+    assert_eq!(again.matches("    uwb: (\n").count(), 1, "{again}");
     // No tag position: exit 2, naming the capture.
     let out = feel(&["calibrate", "uwb", log.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
