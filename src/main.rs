@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use feel_sim::io::native::NativeWriter;
 use feel_sim::io::output::{AtomicFile, SamplesWriter, TraceWriter};
 use feel_sim::run::{self, Observer};
 use feel_sim::site::as_built::AsBuilt;
@@ -321,6 +322,11 @@ struct OutputArgs {
     /// Write every sensor sample the estimators saw as CSV files into DIR.
     #[arg(long, value_name = "DIR")]
     samples: Option<PathBuf>,
+    /// Write the sensor streams as the parts would have sent them into DIR: radar.dat (TI
+    /// mmWave UART), uwb.lec and uwb.tlv (DWM1001), imu_raw.csv (MPU6050 registers), with
+    /// truth.csv and a capture.ron that replays them.
+    #[arg(long, value_name = "DIR")]
+    native: Option<PathBuf>,
     /// Save a Rerun recording to FILE (open it with `rerun FILE`).
     #[arg(long, value_name = "FILE")]
     rrd: Option<PathBuf>,
@@ -667,6 +673,9 @@ fn observers(args: &OutputArgs) -> anyhow::Result<Vec<Box<dyn Observer>>> {
     }
     if let Some(dir) = &args.samples {
         out.push(Box::new(SamplesWriter::create(dir)?));
+    }
+    if let Some(dir) = &args.native {
+        out.push(Box::new(NativeWriter::create(dir)?));
     }
     out.extend(recorders(args)?);
     Ok(out)

@@ -10,23 +10,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{feel, temp_dir, text};
+use common::{feel, json, ok, temp_dir, text};
 
 /// The repository's root.
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs `feel` and asserts it succeeded.
-fn ok(args: &[&str]) -> String {
-    let out = feel(args);
-    assert!(out.status.success(), "feel {args:?}: {}", text(&out.stderr));
-    text(&out.stdout)
-}
-
-/// The JSON file at `path`.
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// Rows of a trace CSV: the estimate's (x, y), m, and the rates.

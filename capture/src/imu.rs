@@ -195,18 +195,23 @@ impl Field for Registers {
 pub fn write_raw_csv(samples: &[RawSample]) -> String {
     let mut out = format!("{RAW_HEADER}\n");
     for s in samples {
-        let _ = write!(
-            out,
-            "{},{},{},",
-            s.t_us,
-            s.accel_range.full_scale_g(),
-            s.gyro_range.full_scale_dps()
-        );
-        for b in s.registers() {
-            let _ = write!(out, "{b:02X}");
-        }
-        out.push('\n');
+        out.push_str(&write_raw_line(s));
     }
+    out
+}
+
+/// One line of the raw CSV (after [`RAW_HEADER`]), with its line end.
+pub fn write_raw_line(s: &RawSample) -> String {
+    let mut out = format!(
+        "{},{},{},",
+        s.t_us,
+        s.accel_range.full_scale_g(),
+        s.gyro_range.full_scale_dps()
+    );
+    for b in s.registers() {
+        let _ = write!(out, "{b:02X}");
+    }
+    out.push('\n');
     out
 }
 

@@ -580,8 +580,10 @@ impl Dwm1001 {
     /// while three others remain, and otherwise weighted by `sigma_nlos_suspected_m`. The
     /// covariance is (JᵀWJ)⁻¹ scaled up by the residuals' χ² per degree of freedom when they
     /// exceed the noise model (an undetected NLOS range then shows in the covariance);
-    /// velocity by differencing.
-    fn locate(&mut self, t_us: u64, ranges: &[AnchorRange]) -> Option<UwbFix<f64>> {
+    /// velocity by differencing. `t_us` is the cycle's measurement time, µs; the ranges'
+    /// anchors index the surveyed places. [`Dwm1001::measure`] runs it on its own ranges; a
+    /// replay runs it on recorded ones.
+    pub fn locate(&mut self, t_us: u64, ranges: &[AnchorRange]) -> Option<UwbFix<f64>> {
         let clear = ranges.iter().filter(|r| !r.nlos_suspected).count();
         let used: Vec<(&AnchorRange, f64)> = ranges
             .iter()

@@ -7,7 +7,7 @@
     reason = "each test binary uses its own subset; tests fail loudly on unexpected errors"
 )]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Runs the `feel` binary of this build in the repository root.
@@ -42,4 +42,16 @@ pub fn without_wall_time(json: &str) -> serde_json::Value {
         e.as_object_mut().unwrap().remove("step_ns");
     }
     v
+}
+
+/// Runs `feel` and asserts it succeeded; its standard output.
+pub fn ok(args: &[&str]) -> String {
+    let out = feel(args);
+    assert!(out.status.success(), "feel {args:?}: {}", text(&out.stderr));
+    text(&out.stdout)
+}
+
+/// The JSON file at `path`.
+pub fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }

@@ -13,7 +13,7 @@ use feel_sensors::uwb::UwbMeasurement;
 use feel_capture::samples::{Record, TruthRow};
 use feel_sensors::Scene;
 
-use crate::run::replay::manifest::{CaptureFiles, manifest_text, relative_path};
+use crate::run::replay::manifest::{manifest_text, relative_path};
 use crate::run::{ObserveError, Observer, TickView};
 use crate::scenario::Scenario;
 
@@ -72,10 +72,18 @@ impl AtomicFile {
         std::fs::rename(&self.temp, &self.path).map_err(|e| ObserveError::io(&self.path, &e))
     }
 
-    fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), ObserveError> {
+    pub(super) fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), ObserveError> {
         let path = self.path.clone();
         self.writer()?
             .write_fmt(args)
+            .map_err(|e| ObserveError::io(&path, &e))
+    }
+
+    /// Appends `bytes`.
+    pub(super) fn bytes(&mut self, bytes: &[u8]) -> Result<(), ObserveError> {
+        let path = self.path.clone();
+        self.writer()?
+            .write_all(bytes)
             .map_err(|e| ObserveError::io(&path, &e))
     }
 }
@@ -141,62 +149,63 @@ impl Observer for TraceWriter {
     }
 }
 
-/// `--samples DIR`: every sample the estimators saw, for users' own filters and firmware, the
-/// ground truth every 10 ms (`truth.csv`), and a capture manifest (`capture.ron`) that
-/// replays them.
-pub struct SamplesWriter {
+/// The streams of a capture as a [`CaptureWriter`] writes them: our CSVs ([`CsvStreams`],
+/// `--samples`) or the parts' own formats ([`NativeStreams`](super::native::NativeStreams),
+/// `--native`).
+pub trait StreamFiles: Sized {
+    /// Starts the stream files in `dir` (which exists).
+    fn create(dir: &Path) -> Result<Self, ObserveError>;
+    /// Takes the run's settings from `scenario`; returns the manifest's stream fields
+    /// (`imu`, `uwb`, …, without `truth`) with their values as RON text.
+    fn start(&mut self, scenario: &Scenario) -> Vec<(&'static str, String)>;
+    /// An IMU sample (1 kHz).
+    fn imu(&mut self, sample: &ImuSample<f64>) -> Result<(), ObserveError>;
+    /// A UWB cycle reaching the fusion core at `t_us`.
+    fn uwb(&mut self, t_us: TimeUs, m: &UwbMeasurement) -> Result<(), ObserveError>;
+    /// A radar frame reaching the fusion core at `t_us`, measured at `truth.t_us`.
+    fn radar(
+        &mut self,
+        t_us: TimeUs,
+        truth: &GroundTruth,
+        frame: &RadarFrame,
+    ) -> Result<(), ObserveError>;
+    /// The stream files, to commit at the end.
+    fn files(&mut self) -> Vec<&mut AtomicFile>;
+}
+
+/// A capture of a run in `DIR`: its streams as `S` writes them, the ground truth every 10 ms
+/// (`truth.csv`), and a capture manifest (`capture.ron`) that replays them.
+pub struct CaptureWriter<S> {
     dir: PathBuf,
     manifest: Option<String>,
     truth: AtomicFile,
-    imu: AtomicFile,
-    uwb: AtomicFile,
-    uwb_ranges: AtomicFile,
-    radar: AtomicFile,
-    radar_points: AtomicFile,
+    streams: S,
 }
 
-impl SamplesWriter {
-    /// Creates `dir` if needed and starts its five CSV files.
+/// `--samples DIR`: every sample the estimators saw as our CSVs, for users' own filters.
+pub type SamplesWriter = CaptureWriter<CsvStreams>;
+
+impl<S: StreamFiles> CaptureWriter<S> {
+    /// Creates `dir` if needed and starts its files.
     pub fn create(dir: &Path) -> Result<Self, ObserveError> {
         std::fs::create_dir_all(dir).map_err(|e| ObserveError::io(dir, &e))?;
-        let start = |name: &str, header: &str| -> Result<AtomicFile, ObserveError> {
-            let mut file = AtomicFile::create(&dir.join(name))?;
-            file.line(format_args!("{header}\n"))?;
-            Ok(file)
-        };
+        let mut truth = AtomicFile::create(&dir.join("truth.csv"))?;
+        truth.line(format_args!("{}\n", TruthRow::HEADER))?;
         Ok(Self {
             dir: dir.to_path_buf(),
             manifest: None,
-            truth: start("truth.csv", TruthRow::HEADER)?,
-            imu: start("imu.csv", "t_us,ax_mps2,ay_mps2,gz_radps")?,
-            uwb: start(
-                "uwb.csv",
-                "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,var_vx,var_vy,n_ranges",
-            )?,
-            uwb_ranges: start("uwb_ranges.csv", "t_us,anchor,range_m,nlos")?,
-            radar: start(
-                "radar.csv",
-                "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,var_vx,var_vy,nearest_m,n_points",
-            )?,
-            radar_points: start("radar_points.csv", "t_us,x_m,y_m,radial_mps,snr_db,ghost")?,
+            truth,
+            streams: S::create(dir)?,
         })
     }
 }
 
-impl Observer for SamplesWriter {
+impl<S: StreamFiles> Observer for CaptureWriter<S> {
     fn start(&mut self, scenario: &Scenario, _scene: &Scene) -> Result<(), ObserveError> {
         let world = relative_path(&self.dir, &scenario.plan.path);
-        self.manifest = Some(manifest_text(
-            scenario,
-            &world,
-            &CaptureFiles {
-                imu: "imu.csv",
-                uwb: "uwb.csv",
-                uwb_ranges: Some("uwb_ranges.csv"),
-                radar: "radar.csv",
-                truth: "truth.csv",
-            },
-        ));
+        let mut streams = self.streams.start(scenario);
+        streams.push(("truth", r#"(file: "truth.csv")"#.to_owned()));
+        self.manifest = Some(manifest_text(scenario, &world, &streams));
         Ok(())
     }
 
@@ -212,10 +221,7 @@ impl Observer for SamplesWriter {
     }
 
     fn imu(&mut self, s: &ImuSample<f64>) -> Result<(), ObserveError> {
-        self.imu.line(format_args!(
-            "{},{:.6},{:.6},{:.7}\n",
-            s.t_us, s.accel_body_mps2.x, s.accel_body_mps2.y, s.gyro_z_radps
-        ))
+        self.streams.imu(s)
     }
 
     fn uwb(
@@ -224,6 +230,82 @@ impl Observer for SamplesWriter {
         _truth: &GroundTruth,
         m: &UwbMeasurement,
     ) -> Result<(), ObserveError> {
+        self.streams.uwb(t_us, m)
+    }
+
+    fn radar(
+        &mut self,
+        t_us: TimeUs,
+        truth: &GroundTruth,
+        frame: &RadarFrame,
+    ) -> Result<(), ObserveError> {
+        self.streams.radar(t_us, truth, frame)
+    }
+
+    fn finish(&mut self) -> Result<(), ObserveError> {
+        if let Some(text) = &self.manifest {
+            AtomicFile::write_all(&self.dir.join("capture.ron"), text.as_bytes())?;
+        }
+        self.truth.commit()?;
+        for file in self.streams.files() {
+            file.commit()?;
+        }
+        Ok(())
+    }
+}
+
+/// Our CSVs (`--samples`, docs/formats.md): `imu.csv`, `uwb.csv`, `uwb_ranges.csv`,
+/// `radar.csv`, `radar_points.csv`.
+pub struct CsvStreams {
+    imu: AtomicFile,
+    uwb: AtomicFile,
+    uwb_ranges: AtomicFile,
+    radar: AtomicFile,
+    radar_points: AtomicFile,
+}
+
+impl StreamFiles for CsvStreams {
+    fn create(dir: &Path) -> Result<Self, ObserveError> {
+        let start = |name: &str, header: &str| -> Result<AtomicFile, ObserveError> {
+            let mut file = AtomicFile::create(&dir.join(name))?;
+            file.line(format_args!("{header}\n"))?;
+            Ok(file)
+        };
+        Ok(Self {
+            imu: start("imu.csv", "t_us,ax_mps2,ay_mps2,gz_radps")?,
+            uwb: start(
+                "uwb.csv",
+                "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,var_vx,var_vy,n_ranges",
+            )?,
+            uwb_ranges: start("uwb_ranges.csv", "t_us,anchor,range_m,nlos")?,
+            radar: start(
+                "radar.csv",
+                "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,var_vx,var_vy,nearest_m,n_points",
+            )?,
+            radar_points: start("radar_points.csv", "t_us,x_m,y_m,radial_mps,snr_db,ghost")?,
+        })
+    }
+
+    fn start(&mut self, _scenario: &Scenario) -> Vec<(&'static str, String)> {
+        [
+            ("imu", "imu.csv"),
+            ("uwb", "uwb.csv"),
+            ("uwb_ranges", "uwb_ranges.csv"),
+            ("radar", "radar.csv"),
+        ]
+        .into_iter()
+        .map(|(field, file)| (field, format!("(file: {file:?})")))
+        .collect()
+    }
+
+    fn imu(&mut self, s: &ImuSample<f64>) -> Result<(), ObserveError> {
+        self.imu.line(format_args!(
+            "{},{:.6},{:.6},{:.7}\n",
+            s.t_us, s.accel_body_mps2.x, s.accel_body_mps2.y, s.gyro_z_radps
+        ))
+    }
+
+    fn uwb(&mut self, t_us: TimeUs, m: &UwbMeasurement) -> Result<(), ObserveError> {
         for r in &m.ranges {
             self.uwb_ranges.line(format_args!(
                 "{t_us},{},{:.4},{}\n",
@@ -271,21 +353,14 @@ impl Observer for SamplesWriter {
         Ok(())
     }
 
-    fn finish(&mut self) -> Result<(), ObserveError> {
-        if let Some(text) = &self.manifest {
-            AtomicFile::write_all(&self.dir.join("capture.ron"), text.as_bytes())?;
-        }
-        for file in [
-            &mut self.truth,
+    fn files(&mut self) -> Vec<&mut AtomicFile> {
+        vec![
             &mut self.imu,
             &mut self.uwb,
             &mut self.uwb_ranges,
             &mut self.radar,
             &mut self.radar_points,
-        ] {
-            file.commit()?;
-        }
-        Ok(())
+        ]
     }
 }
 

@@ -68,28 +68,15 @@ pub struct StreamSpec {
     pub offset_s: f64,
 }
 
-/// The files of a capture written by `feel run`, relative to the manifest.
-#[derive(Clone, Copy, Debug)]
-pub struct CaptureFiles<'a> {
-    /// The IMU stream.
-    pub imu: &'a str,
-    /// The UWB stream.
-    pub uwb: &'a str,
-    /// Our `uwb_ranges.csv`, when the UWB stream is our `uwb.csv`.
-    pub uwb_ranges: Option<&'a str>,
-    /// The radar stream.
-    pub radar: &'a str,
-    /// The ground truth.
-    pub truth: &'a str,
-}
-
 /// The manifest of a capture `feel run` wrote of `scenario`: its world at `world` (relative
-/// to the manifest), its start pose, the fusion settings, and `files`. Numbers are written
-/// exactly (shortest round-trip form), so the replay starts where the run did.
+/// to the manifest), its start pose, the fusion settings, and its `streams`: each a field
+/// (`imu`, `uwb`, `uwb_ranges`, `radar`, `truth`) with its value as RON text
+/// (`(file: "imu.csv")`). Numbers are written exactly (shortest round-trip form), so the
+/// replay starts where the run did.
 pub fn manifest_text(
     scenario: &crate::scenario::Scenario,
     world: &str,
-    files: &CaptureFiles<'_>,
+    streams: &[(&str, String)],
 ) -> String {
     use std::fmt::Write as _;
     let (start, heading) = scenario.track.start_pose();
@@ -139,13 +126,9 @@ pub fn manifest_text(
         "    rates_hz: ({:?}, {:?}),",
         scenario.sensors.uwb_rate_hz, scenario.sensors.radar_rate_hz
     );
-    let _ = writeln!(out, "    imu: (file: {:?}),", files.imu);
-    let _ = writeln!(out, "    uwb: (file: {:?}),", files.uwb);
-    if let Some(ranges) = files.uwb_ranges {
-        let _ = writeln!(out, "    uwb_ranges: (file: {ranges:?}),");
+    for (field, value) in streams {
+        let _ = writeln!(out, "    {field}: {value},");
     }
-    let _ = writeln!(out, "    radar: (file: {:?}),", files.radar);
-    let _ = writeln!(out, "    truth: (file: {:?}),", files.truth);
     let _ = writeln!(out, ")");
     out
 }
