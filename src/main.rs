@@ -3,6 +3,8 @@
 
 mod calibrate;
 mod progress;
+#[cfg(unix)]
+mod serve;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -149,6 +151,20 @@ enum Command {
         /// Write the summary as JSON to FILE.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+    },
+    /// Play the native files of DIR (`feel run --native DIR`) on pseudo-terminals, one per
+    /// part (radar data port, UWB shell, IMU), paced by their own times; prints each pty's
+    /// path and links it as DIR/radar.tty, DIR/uwb.tty, DIR/imu.tty. Ctrl-C ends.
+    #[cfg(unix)]
+    Serve {
+        /// The folder `feel run --native` wrote.
+        dir: PathBuf,
+        /// Play X times faster than real time.
+        #[arg(long, default_value_t = 1.0, value_name = "X")]
+        speed: f64,
+        /// Start again at the end of the files, until Ctrl-C.
+        #[arg(long = "loop")]
+        looped: bool,
     },
     /// Replay a capture (recorded files named by a manifest) through the estimators, ASA and
     /// the radar's localization; print the run's table and what each stream held.
@@ -359,6 +375,8 @@ fn main() -> ExitCode {
         Some(Command::Batch(args)) => run_batch(&args),
         Some(Command::Merge { out, inputs }) => merge(&inputs, &out),
         Some(Command::Inspect { file, json }) => inspect(&file, json.as_deref()),
+        #[cfg(unix)]
+        Some(Command::Serve { dir, speed, looped }) => serve::serve(&dir, speed, looped),
         Some(Command::Calibrate { sensor }) => calibrate::calibrate(&sensor),
         Some(Command::Import(command)) => import(command),
         Some(Command::Anchors(args)) => anchors(&args),

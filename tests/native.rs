@@ -142,3 +142,110 @@ fn native_files_read_back_as_their_formats_with_the_runs_counts_and_values() {
         assert_eq!(d.z_m, 0.0);
     }
 }
+
+/// Reads `path` (a pty) until `len` bytes have come, or it ends.
+#[cfg(unix)]
+fn read_pty(path: &Path, len: usize) -> Vec<u8> {
+    use std::io::Read as _;
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(nix::libc::O_NOCTTY)
+        .open(path)
+        .unwrap();
+    let mut out = Vec::with_capacity(len);
+    let mut buf = [0u8; 4096];
+    while out.len() < len {
+        match file.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => out.extend_from_slice(&buf[..n]),
+        }
+    }
+    out
+}
+
+/// `feel serve DIR` started, and the pty paths it printed (radar, uwb, imu).
+#[cfg(unix)]
+fn serve(dir: &Path, extra: &[&str]) -> (std::process::Child, Vec<PathBuf>) {
+    use std::io::BufRead as _;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feel"))
+        .arg("serve")
+        .arg(dir)
+        .args(extra)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    let ptys = (0..3)
+        .map(|_| {
+            let line = lines.next().unwrap().unwrap();
+            PathBuf::from(line.split_whitespace().nth(1).unwrap())
+        })
+        .collect();
+    (child, ptys)
+}
+
+#[cfg(unix)]
+#[test]
+fn serve_plays_each_file_byte_for_byte_on_its_pty_and_removes_the_links() {
+    let dir = native_run("native-serve").join("native");
+    let (mut child, ptys) = serve(&dir, &["--speed", "40"]);
+    let files = ["radar.dat", "uwb.lec", "imu_raw.csv"];
+    for (link, pty) in ["radar.tty", "uwb.tty", "imu.tty"].iter().zip(&ptys) {
+        assert_eq!(&std::fs::read_link(dir.join(link)).unwrap(), pty);
+    }
+    let readers: Vec<_> = ptys
+        .iter()
+        .zip(files)
+        .map(|(pty, file)| {
+            let (pty, len) = (
+                pty.clone(),
+                std::fs::metadata(dir.join(file)).unwrap().len(),
+            );
+            std::thread::spawn(move || read_pty(&pty, len as usize))
+        })
+        .collect();
+    let got: Vec<Vec<u8>> = readers.into_iter().map(|r| r.join().unwrap()).collect();
+    for (bytes, file) in got.iter().zip(files) {
+        assert!(
+            *bytes == std::fs::read(dir.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+    let frames = radar::read_stream(&got[0]).frames.len();
+    let run = json(&dir.parent().unwrap().join("run.json"));
+    assert_eq!(frames as u64, run["samples"]["radar"].as_u64().unwrap());
+    assert!(child.wait().unwrap().success());
+    for link in ["radar.tty", "uwb.tty", "imu.tty"] {
+        assert!(
+            std::fs::symlink_metadata(dir.join(link)).is_err(),
+            "{link} left"
+        );
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn serve_ends_on_sigint_removing_the_links_and_bad_input_exits_2() {
+    let dir = native_run("native-serve-sigint").join("native");
+    let (mut child, ptys) = serve(&dir, &["--loop"]);
+    // The first UWB line arrives 9.46 ms into the capture, in real time.
+    let line = read_pty(&ptys[1], 40);
+    assert!(
+        line.starts_with(b"0.009460,DIST,"),
+        "{}",
+        String::from_utf8_lossy(&line)
+    );
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    assert!(child.wait().unwrap().success());
+    assert!(std::fs::symlink_metadata(dir.join("uwb.tty")).is_err());
+
+    let empty = temp_dir("native-serve-empty");
+    let out = common::feel(&["serve", &empty.display().to_string()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(common::text(&out.stderr).contains("none of radar.dat"));
+    let out = common::feel(&["serve", &dir.display().to_string(), "--speed", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(common::text(&out.stderr).contains("--speed 0"));
+}
