@@ -67,18 +67,13 @@ fn radar_chunks(bytes: &[u8]) -> Vec<(u64, Vec<u8>)> {
         starts.insert(0, 0);
     }
     starts.push(bytes.len());
-    let (mut cycles, mut last) = (0u64, None::<u32>);
+    let (mut counter, mut cycles) = (radar::CycleClock::default(), 0);
     starts
         .windows(2)
         .map(|w| {
             let chunk = &bytes[w[0]..w[1]];
             if let Some(f) = radar::read_stream(chunk).frames.first() {
-                let c = f.header.time_cpu_cycles;
-                cycles += match last {
-                    Some(l) => u64::from(c.wrapping_sub(l)),
-                    None => u64::from(c),
-                };
-                last = Some(c);
+                cycles = counter.advance(f.header.time_cpu_cycles);
             }
             (cycles / R4F_CYCLES_PER_US, chunk.to_vec())
         })

@@ -10,7 +10,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{json, ok, temp_dir};
+use common::{json, ok, rmse, temp_dir};
 use feel_capture::samples::{self, RadarPointRow, RangeRow};
 use feel_capture::{imu, radar, uwb};
 
@@ -248,4 +248,140 @@ fn serve_ends_on_sigint_removing_the_links_and_bad_input_exits_2() {
     let out = common::feel(&["serve", &dir.display().to_string(), "--speed", "0"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(common::text(&out.stderr).contains("--speed 0"));
+}
+
+/// GDOP at `p` for anchors `anchors`: √trace((HᵀH)⁻¹), H the unit vectors anchor → tag.
+fn gdop(anchors: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for a in anchors {
+        let (dx, dy) = (p.0 - a.0, p.1 - a.1);
+        let n = dx.hypot(dy);
+        let (ux, uy) = (dx / n, dy / n);
+        sxx += ux * ux;
+        sxy += ux * uy;
+        syy += uy * uy;
+    }
+    ((sxx + syy) / (sxx * syy - sxy * sxy)).sqrt()
+}
+
+/// The run's samples and energy equal the replay's.
+fn same_counts_and_energy(run: &serde_json::Value, replay: &serde_json::Value) {
+    assert_eq!(run["samples"], replay["samples"]);
+    for key in [
+        "imu_j",
+        "uwb_j",
+        "radar_j",
+        "sensing_j",
+        "fixed_rate_sensing_j",
+    ] {
+        let (a, b) = (
+            run["energy"][key].as_f64().unwrap(),
+            replay["energy"][key].as_f64().unwrap(),
+        );
+        assert!(
+            (a - b).abs() <= 1e-9 * a.abs(),
+            "{key}: run {a}, replay {b}"
+        );
+    }
+}
+
+#[test]
+fn a_native_capture_replays_to_the_runs_rmse_within_the_formats_quantization() {
+    let dir = native_run("native-replay");
+    let native = dir.join("native");
+    let run = json(&dir.join("run.json"));
+    let out = dir.join("replay.json").display().to_string();
+    let table = ok(&[
+        "replay",
+        &native.join("capture.ron").display().to_string(),
+        "--json",
+        &out,
+    ]);
+    assert!(
+        table.contains("uwb.tlv (dwm1001-tlv-log)") && table.contains("radar.dat (ti-mmwave-uart)")
+    );
+    let replay = json(Path::new(&out));
+    same_counts_and_energy(&run, &replay);
+
+    // Bound: a TLV range is the model's rounded to 1 mm, an error |e| ≤ 0.5 mm per range; a
+    // least-squares fix moves by at most ‖(HᵀH)⁻¹Hᵀ‖·‖e‖ ≤ GDOP·√n·0.5 mm (the Frobenius norm
+    // of (HᵀH)⁻¹Hᵀ is GDOP), n = 4 anchors. The fused position follows the fixes with gains
+    // in [0, 1], so it moves no more, and by Minkowski the RMSE moves no more than the
+    // positions. The radar's points are f32 (µm at 12 m) and its SNR in 0.1 dB (weights within
+    // ±0.6 %), far below this.
+    let anchors = [(0.3, 0.3), (11.7, 0.3), (11.7, 7.7), (0.3, 7.7)];
+    let truth: Vec<samples::TruthRow> = samples::read(&read(&native, "truth.csv")).unwrap();
+    let worst = truth
+        .iter()
+        .map(|t| gdop(&anchors, (t.x_m, t.y_m)))
+        .fold(0.0, f64::max);
+    let bound_m = worst * 2.0 * 0.5e-3;
+    for (a, b) in rmse(&run).iter().zip(rmse(&replay)) {
+        assert!(
+            (a - b).abs() <= bound_m,
+            "RMSE run {a}, replay {b}, bound {bound_m}"
+        );
+    }
+
+    // The lec log replays the same cycles (cm ranges, no quality: flagged NLOS ranges are
+    // weighted as the others, docs/replay.md).
+    let manifest = read(&native, "capture.ron").replace("uwb.tlv", "uwb.lec");
+    std::fs::write(native.join("lec.ron"), manifest).unwrap();
+    let out = dir.join("lec.json").display().to_string();
+    ok(&[
+        "replay",
+        &native.join("lec.ron").display().to_string(),
+        "--json",
+        &out,
+    ]);
+    same_counts_and_energy(&run, &json(Path::new(&out)));
+}
+
+#[test]
+fn bad_native_manifests_and_files_exit_2_naming_file_place_field_and_value() {
+    let dir = native_run("native-bad").join("native");
+    let manifest = read(&dir, "capture.ron");
+    let fails = |name: &str, text: String, expect: &[&str]| {
+        std::fs::write(dir.join(name), text).unwrap();
+        let out = common::feel(&["replay", &dir.join(name).display().to_string()]);
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = common::text(&out.stderr);
+        for e in expect {
+            assert!(err.contains(e), "{name}: `{e}` not in {err}");
+        }
+    };
+    fails(
+        "no-clock.ron",
+        manifest.replace("cpu_clock_hz: 200000000.0, ", ""),
+        &["no-clock.ron:13: field `radar`", "`frame_period_ms`"],
+    );
+    fails(
+        "both-clocks.ron",
+        manifest.replace("cpu_clock_hz:", "frame_period_ms: 7.692, cpu_clock_hz:"),
+        &["field `radar.cpu_clock_hz`", "given with `frame_period_ms`"],
+    );
+    fails(
+        "sigma-on-radar.ron",
+        manifest.replace("latency_ms: 2.0)", "latency_ms: 2.0, sigma_m: 0.1)"),
+        &["sigma-on-radar.ron:13: field `radar.sigma_m`", "value 0.1"],
+    );
+    fails(
+        "negative-sigma.ron",
+        manifest.replace("sigma_m: 0.05", "sigma_m: -1.0"),
+        &["negative-sigma.ron:12: field `uwb.sigma_m`", "value -1"],
+    );
+    // Anchor A001 configured 5 m from every anchor of the map, on line 3 of the log.
+    let lec = read(&dir, "uwb.lec");
+    let mut lines: Vec<String> = lec.lines().map(str::to_owned).collect();
+    lines[2] = lines[2].replacen(",A001,11.70,0.30,", ",A001,6.70,0.30,", 1);
+    std::fs::write(dir.join("moved.lec"), lines.join("\n") + "\n").unwrap();
+    fails(
+        "moved-anchor.ron",
+        manifest.replace("uwb.tlv", "moved.lec"),
+        &[
+            "moved.lec: line 3, field `anchor`",
+            "`A001 at (6.700, 0.300) m`",
+            "no anchor of the map",
+        ],
+    );
 }

@@ -10,7 +10,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{feel, json, ok, temp_dir, text};
+use common::{feel, json, ok, rmse, temp_dir, text};
 
 /// The repository's root.
 fn root() -> PathBuf {
@@ -31,16 +31,6 @@ fn trace(path: &Path) -> Trace {
                 format!("{},{}", f[7], f[8]),
             )
         })
-        .collect()
-}
-
-/// Each estimator's RMSE, m, from a summary JSON.
-fn rmse(summary: &serde_json::Value) -> Vec<f64> {
-    summary["estimators"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|e| e["rmse_m"].as_f64().unwrap())
         .collect()
 }
 

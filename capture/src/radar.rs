@@ -101,6 +101,24 @@ pub struct RadarFrame {
     pub points: Vec<DetectedPoint>,
 }
 
+/// The header's cycle counter unwrapped across its 32-bit wraps: the first count as it is,
+/// each later one plus the cycles since the one before, modulo 2³² (so frames must be less
+/// than one wrap apart: 21.47 s at the AWR1843's 200 MHz).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CycleClock {
+    total: u64,
+    last: Option<u32>,
+}
+
+impl CycleClock {
+    /// The unwrapped count of a frame whose header reads `cycles`, frames in stream order.
+    pub fn advance(&mut self, cycles: u32) -> u64 {
+        self.total += u64::from(self.last.map_or(cycles, |l| cycles.wrapping_sub(l)));
+        self.last = Some(cycles);
+        self.total
+    }
+}
+
 /// Why a packet that began with the magic word was dropped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum DropReason {

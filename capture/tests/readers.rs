@@ -267,6 +267,18 @@ fn radar_last_frame_with_too_long_length_is_dropped_by_its_padding() {
     );
 }
 
+/// Frames 10 ms apart at 200 MHz (2·10⁶ cycles) from 2³² − 3·10⁶ cycles: the counter wraps
+/// between the second and the third, and the unwrapped counts still step by 2·10⁶.
+#[test]
+fn radar_cycle_clock_unwraps_the_32_bit_counter() {
+    let start = (1u64 << 32) - 3_000_000;
+    let mut clock = radar::CycleClock::default();
+    for k in 0..5u64 {
+        let raw = ((start + k * 2_000_000) % (1 << 32)) as u32;
+        assert_eq!(clock.advance(raw), start + k * 2_000_000, "frame {k}");
+    }
+}
+
 /// A `dwm_loc_get` response per the API guide: 0x40 status, 0x41 position (13 bytes), 0x49
 /// with a count and 20 bytes per anchor (address u16, distance u32 mm, quality u8, position).
 fn loc_response(status: u8, anchors: &[(u16, u32, u8, [i32; 3])]) -> Vec<u8> {

@@ -55,3 +55,13 @@ pub fn ok(args: &[&str]) -> String {
 pub fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// Each estimator's RMSE, m, from a summary JSON.
+pub fn rmse(summary: &serde_json::Value) -> Vec<f64> {
+    summary["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["rmse_m"].as_f64().unwrap())
+        .collect()
+}

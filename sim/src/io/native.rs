@@ -25,6 +25,7 @@ use nalgebra::Point2;
 
 use super::output::{AtomicFile, CaptureWriter, StreamFiles};
 use crate::run::ObserveError;
+use crate::run::replay::NLOS_FLAGGED_QUALITY;
 use crate::scenario::Scenario;
 
 /// `--native DIR`: the run's streams in the parts' own formats, `truth.csv` and `capture.ron`.
@@ -42,10 +43,6 @@ pub const PLATFORM_XWR1843: u32 = 0xA1843;
 /// Short address of anchor 0; anchor `i` has `ANCHOR_ADDRESS_BASE + i`. Ours: any distinct
 /// 16-bit addresses would do (the replay tells anchors by their reported positions).
 pub const ANCHOR_ADDRESS_BASE: u16 = 0xA000;
-/// Distance quality written for a range the tag's first-path power gap flags as NLOS, %;
-/// every other range gets 100. Ours: PANS does not document how it computes the quality, so
-/// our writer carries the tag's NLOS flag in it (the replay reads 0 as flagged).
-pub const FLAGGED_QUALITY: u8 = 0;
 /// Quality factor of a position, %: 100 (the model has no quality figure; ours).
 pub const POSITION_QUALITY: u8 = 100;
 /// `TEMP_OUT` written: 25 °C, the MPU6050's specification temperature (Product
@@ -197,8 +194,9 @@ impl StreamFiles for NativeStreams {
             distances.push(AnchorDistance {
                 address: ANCHOR_ADDRESS_BASE + r.anchor as u16,
                 distance_mm: mm(r.range_m).max(0) as u32,
+                // The tag's NLOS flag (PANS documents no quality figure; ours).
                 quality: if r.nlos_suspected {
-                    FLAGGED_QUALITY
+                    NLOS_FLAGGED_QUALITY
                 } else {
                     100
                 },

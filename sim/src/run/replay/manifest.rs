@@ -43,13 +43,14 @@ pub struct CaptureSpec {
     pub rates_hz: Option<(f64, f64)>,
     /// The IMU: an MPU6050 raw register CSV or a physical-units IMU CSV (our `imu.csv`).
     pub imu: StreamSpec,
-    /// The UWB tag: our `uwb.csv`.
+    /// The UWB tag: our `uwb.csv`, or a DWM1001 `lec` or TLV log (located by our engine).
     #[serde(default)]
     pub uwb: Option<StreamSpec>,
     /// The ranges of our `uwb.csv` (`uwb_ranges.csv`), optional.
     #[serde(default)]
     pub uwb_ranges: Option<StreamSpec>,
-    /// The radar: our `radar.csv` (fixes localized already).
+    /// The radar: our `radar.csv` (fixes localized already), or a TI mmWave UART `.dat`
+    /// (clouds, localized in the replay).
     #[serde(default)]
     pub radar: Option<StreamSpec>,
     /// Ground truth `t_s,x_m,y_m,theta_rad` (motion capture), optional.
@@ -58,14 +59,45 @@ pub struct CaptureSpec {
 }
 
 /// One recorded stream.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StreamSpec {
     /// The file, relative to the manifest; its format is detected from its content.
     pub file: String,
-    /// Added to the file's times to put them on the capture's clock, s (default 0).
+    /// Added to the file's times to put them on the capture's clock, s (default 0). For a
+    /// radar `.dat`: the capture's time of the radar's time 0 (see `cpu_clock_hz`,
+    /// `frame_period_ms`).
     #[serde(default)]
     pub offset_s: f64,
+    /// A `lec` or TLV log: the σ of a range for our location engine, m (default the
+    /// parameters' `sigma_los_m`, the DWM1001's datasheet "±10 cm" read as 2σ: 0.05 m).
+    #[serde(default)]
+    pub sigma_m: Option<f64>,
+    /// A `lec` or TLV log: the host time less this is when the cycle was measured; a radar
+    /// `.dat`: a frame reaches the host this long after it was measured, ms (default the
+    /// parameters' `latency_us`: UWB 9.46 ms, radar 2 ms).
+    #[serde(default)]
+    pub latency_ms: Option<f64>,
+    /// A radar `.dat`: the clock of the header's cycle counter, Hz (the AWR1843's R4F: 200
+    /// MHz); frame times are `offset_s` + the counter, unwrapped, over this clock.
+    #[serde(default)]
+    pub cpu_clock_hz: Option<f64>,
+    /// A radar `.dat` (instead of `cpu_clock_hz`): the configured frame period, ms; frame
+    /// number n is measured at `offset_s` + (n − 1) × the period.
+    #[serde(default)]
+    pub frame_period_ms: Option<f64>,
+}
+
+impl StreamSpec {
+    /// The native-format fields given, by name.
+    pub fn native_fields(&self) -> [(&'static str, Option<f64>); 4] {
+        [
+            ("sigma_m", self.sigma_m),
+            ("latency_ms", self.latency_ms),
+            ("cpu_clock_hz", self.cpu_clock_hz),
+            ("frame_period_ms", self.frame_period_ms),
+        ]
+    }
 }
 
 /// The manifest of a capture `feel run` wrote of `scenario`: its world at `world` (relative

@@ -9,6 +9,9 @@
 //! measured at or before that instant that it has not taken yet, never one from the future.
 
 pub mod manifest;
+mod native;
+
+pub use native::NLOS_FLAGGED_QUALITY;
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -177,6 +180,7 @@ fn stream_error(manifest: &Path, field: &str, file: &Path, source: ParseError) -
 struct StreamFile<'a> {
     manifest: &'a Path,
     field: &'static str,
+    spec: StreamSpec,
     path: PathBuf,
     bytes: Vec<u8>,
     format: Format,
@@ -213,9 +217,53 @@ impl<'a> StreamFile<'a> {
                 "allowed: a finite number of seconds",
             ));
         }
+        let allowed: &[&str] = match (field, format) {
+            ("uwb", Format::Dwm1001Lec | Format::Dwm1001TlvLog) => &["sigma_m", "latency_ms"],
+            ("radar", Format::TiMmwaveUart) => &["latency_ms", "cpu_clock_hz", "frame_period_ms"],
+            _ => &[],
+        };
+        for (name, value) in spec.native_fields() {
+            match value {
+                Some(v) if !allowed.contains(&name) => {
+                    return Err(invalid(
+                        manifest,
+                        format!("{field}.{name}"),
+                        v,
+                        format!(
+                            "not for a {} file as `{field}`: allowed there: {}",
+                            format.name(),
+                            if allowed.is_empty() {
+                                "none of `sigma_m`, `latency_ms`, `cpu_clock_hz`, `frame_period_ms`"
+                                    .to_owned()
+                            } else {
+                                allowed
+                                    .iter()
+                                    .map(|a| format!("`{a}`"))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            }
+                        ),
+                    ));
+                }
+                Some(v) if !(v.is_finite() && (v > 0.0 || (name == "latency_ms" && v == 0.0))) => {
+                    return Err(invalid(
+                        manifest,
+                        format!("{field}.{name}"),
+                        v,
+                        if name == "latency_ms" {
+                            "allowed: a finite number ≥ 0"
+                        } else {
+                            "allowed: a finite number > 0"
+                        },
+                    ));
+                }
+                _ => {}
+            }
+        }
         Ok(Self {
             manifest,
             field,
+            spec: spec.clone(),
             path,
             bytes,
             format,
@@ -315,11 +363,41 @@ fn load_spec(
     let imu_file = StreamFile::open(path, "imu", &spec.imu)?;
     let (imu, imu_report) = read_imu(&imu_file)?;
     let (truth, truth_report) = optional(path, "truth", spec.truth.as_ref(), read_truth)?;
+    let defaults: CaptureDefaults = match fusion {
+        Some(s) => CaptureDefaults {
+            estimators: s.estimators.clone(),
+            asa: s.asa,
+            calibration_s: s.calibration_s,
+            seed: s.seed,
+            parameters: s.parameters.clone(),
+        },
+        None => CaptureDefaults::from_spec(path, &spec)?,
+    };
     let (ranges, _) = optional(path, "uwb_ranges", spec.uwb_ranges.as_ref(), |f| {
         read_ranges(f, map.anchors.len())
     })?;
-    let (uwb, uwb_report) = optional(path, "uwb", spec.uwb.as_ref(), |f| read_uwb(f, &ranges))?;
-    let (radar, radar_report) = optional(path, "radar", spec.radar.as_ref(), read_radar)?;
+    let parts = &defaults.parameters.sensors;
+    let (uwb, uwb_report) = optional(path, "uwb", spec.uwb.as_ref(), |f| match f.format {
+        Format::Dwm1001Lec | Format::Dwm1001TlvLog => {
+            if spec.uwb_ranges.is_some() {
+                return Err(invalid(
+                    path,
+                    "uwb_ranges",
+                    "given",
+                    "allowed: none with a lec or TLV `uwb`, whose records hold the ranges",
+                ));
+            }
+            native::read_uwb(f, &map.anchors, &parts.uwb)
+        }
+        _ => read_uwb(f, &ranges),
+    })?;
+    let (radar, radar_report) = optional(path, "radar", spec.radar.as_ref(), |f| {
+        if f.format == Format::TiMmwaveUart {
+            native::read_radar(f, &parts.radar)
+        } else {
+            read_radar(f)
+        }
+    })?;
 
     let start = match (spec.start, truth.first()) {
         (Some((x, y, heading)), _) => {
@@ -344,16 +422,6 @@ fn load_spec(
         }
     };
 
-    let defaults: CaptureDefaults = match fusion {
-        Some(s) => CaptureDefaults {
-            estimators: s.estimators.clone(),
-            asa: s.asa,
-            calibration_s: s.calibration_s,
-            seed: s.seed,
-            parameters: s.parameters.clone(),
-        },
-        None => CaptureDefaults::from_spec(path, &spec)?,
-    };
     let rates = match spec.rates_hz {
         Some((uwb_rate_hz, radar_rate_hz)) => {
             for (field, hz, max) in [
@@ -689,7 +757,7 @@ fn read_uwb(
     ranges: &[(TimeUs, AnchorRange)],
 ) -> Result<(Vec<Recorded<UwbMeasurement>>, StreamReport), LoadError> {
     if file.format != Format::FeelUwbCsv {
-        return Err(file.wrong_format("our `uwb.csv`"));
+        return Err(file.wrong_format("our `uwb.csv`, a DWM1001 `lec` or TLV log"));
     }
     let rows: Vec<UwbFixRow> = samples::read(file.text()?).map_err(|e| file.error(e))?;
     check_increasing(file, rows.iter().map(|r| &r.fix))?;
@@ -737,7 +805,7 @@ fn read_radar(
     file: &StreamFile<'_>,
 ) -> Result<(Vec<Recorded<RadarInput>>, StreamReport), LoadError> {
     if file.format != Format::FeelRadarCsv {
-        return Err(file.wrong_format("our `radar.csv`"));
+        return Err(file.wrong_format("our `radar.csv`, a TI mmWave UART `.dat`"));
     }
     let rows: Vec<RadarFixRow> = samples::read(file.text()?).map_err(|e| file.error(e))?;
     check_increasing(file, rows.iter().map(|r| &r.fix))?;
