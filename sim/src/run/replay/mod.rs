@@ -1,7 +1,7 @@
 //! A recorded capture as a [`Source`]: `feel replay CAPTURE.ron` (docs/replay.md). The manifest
 //! names the recorded files (read with feel-capture), the map and how to fuse; the samples go
 //! through the same fusion stage, ASA and metrics as a simulated run's. The parts' own formats
-//! (`lec` and TLV logs, radar `.dat`) are read in [`native`], with what the manifest declares
+//! (`lec` and TLV logs, radar `.dat`) are read in `native.rs`, with what the manifest declares
 //! for them (a range σ, latencies, the radar's clock).
 //!
 //! Time: tick 0 is the capture's time 0 (every file's times plus its `offset_s`). The IMU
