@@ -3,12 +3,15 @@
 
 mod calibrate;
 mod progress;
+#[cfg(unix)]
+mod serve;
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use feel_sim::io::native::NativeWriter;
 use feel_sim::io::output::{AtomicFile, SamplesWriter, TraceWriter};
 use feel_sim::run::{self, Observer};
 use feel_sim::site::as_built::AsBuilt;
@@ -148,6 +151,20 @@ enum Command {
         /// Write the summary as JSON to FILE.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+    },
+    /// Play the native files of DIR (`feel run --native DIR`) on pseudo-terminals, one per
+    /// part (radar data port, UWB shell, IMU), paced by their own times; prints each pty's
+    /// path and links it as DIR/radar.tty, DIR/uwb.tty, DIR/imu.tty. Ctrl-C ends.
+    #[cfg(unix)]
+    Serve {
+        /// The folder `feel run --native` wrote.
+        dir: PathBuf,
+        /// Play X times faster than real time.
+        #[arg(long, default_value_t = 1.0, value_name = "X")]
+        speed: f64,
+        /// Start again at the end of the files, until Ctrl-C.
+        #[arg(long = "loop")]
+        looped: bool,
     },
     /// Replay a capture (recorded files named by a manifest) through the estimators, ASA and
     /// the radar's localization; print the run's table and what each stream held.
@@ -321,6 +338,11 @@ struct OutputArgs {
     /// Write every sensor sample the estimators saw as CSV files into DIR.
     #[arg(long, value_name = "DIR")]
     samples: Option<PathBuf>,
+    /// Write the sensor streams as the parts would have sent them into DIR: radar.dat (TI
+    /// mmWave UART), uwb.lec and uwb.tlv (DWM1001), imu_raw.csv (MPU6050 registers), with
+    /// truth.csv and a capture.ron that replays them.
+    #[arg(long, value_name = "DIR")]
+    native: Option<PathBuf>,
     /// Save a Rerun recording to FILE (open it with `rerun FILE`).
     #[arg(long, value_name = "FILE")]
     rrd: Option<PathBuf>,
@@ -353,6 +375,8 @@ fn main() -> ExitCode {
         Some(Command::Batch(args)) => run_batch(&args),
         Some(Command::Merge { out, inputs }) => merge(&inputs, &out),
         Some(Command::Inspect { file, json }) => inspect(&file, json.as_deref()),
+        #[cfg(unix)]
+        Some(Command::Serve { dir, speed, looped }) => serve::serve(&dir, speed, looped),
         Some(Command::Calibrate { sensor }) => calibrate::calibrate(&sensor),
         Some(Command::Import(command)) => import(command),
         Some(Command::Anchors(args)) => anchors(&args),
@@ -667,6 +691,9 @@ fn observers(args: &OutputArgs) -> anyhow::Result<Vec<Box<dyn Observer>>> {
     }
     if let Some(dir) = &args.samples {
         out.push(Box::new(SamplesWriter::create(dir)?));
+    }
+    if let Some(dir) = &args.native {
+        out.push(Box::new(NativeWriter::create(dir)?));
     }
     out.extend(recorders(args)?);
     Ok(out)

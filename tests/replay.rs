@@ -10,23 +10,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{feel, temp_dir, text};
+use common::{feel, json, ok, rmse, temp_dir, text};
 
 /// The repository's root.
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs `feel` and asserts it succeeded.
-fn ok(args: &[&str]) -> String {
-    let out = feel(args);
-    assert!(out.status.success(), "feel {args:?}: {}", text(&out.stderr));
-    text(&out.stdout)
-}
-
-/// The JSON file at `path`.
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// Rows of a trace CSV: the estimate's (x, y), m, and the rates.
@@ -43,16 +31,6 @@ fn trace(path: &Path) -> Trace {
                 format!("{},{}", f[7], f[8]),
             )
         })
-        .collect()
-}
-
-/// Each estimator's RMSE, m, from a summary JSON.
-fn rmse(summary: &serde_json::Value) -> Vec<f64> {
-    summary["estimators"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|e| e["rmse_m"].as_f64().unwrap())
         .collect()
 }
 
