@@ -239,6 +239,7 @@ impl StreamFiles for NativeStreams {
         &mut self,
         _t_us: TimeUs,
         truth: &GroundTruth,
+        _radar_pose: (Point2<f64>, f64),
         frame: &RadarFrame,
     ) -> Result<(), ObserveError> {
         self.frames += 1;

@@ -163,11 +163,13 @@ pub trait StreamFiles: Sized {
     fn imu(&mut self, sample: &ImuSample<f64>) -> Result<(), ObserveError>;
     /// A UWB cycle reaching the fusion core at `t_us`.
     fn uwb(&mut self, t_us: TimeUs, m: &UwbMeasurement) -> Result<(), ObserveError>;
-    /// A radar frame reaching the fusion core at `t_us`, measured at `truth.t_us`.
+    /// A radar frame reaching the fusion core at `t_us`, measured at `truth.t_us` by the radar
+    /// at `radar_pose` (see [`Observer::radar`]).
     fn radar(
         &mut self,
         t_us: TimeUs,
         truth: &GroundTruth,
+        radar_pose: (Point2<f64>, f64),
         frame: &RadarFrame,
     ) -> Result<(), ObserveError>;
     /// The stream files, to commit at the end.
@@ -238,9 +240,10 @@ impl<S: StreamFiles> Observer for CaptureWriter<S> {
         &mut self,
         t_us: TimeUs,
         truth: &GroundTruth,
+        radar_pose: (Point2<f64>, f64),
         frame: &RadarFrame,
     ) -> Result<(), ObserveError> {
-        self.streams.radar(t_us, truth, frame)
+        self.streams.radar(t_us, truth, radar_pose, frame)
     }
 
     fn finish(&mut self) -> Result<(), ObserveError> {
