@@ -31,7 +31,7 @@ use nalgebra::{Point2, Vector2};
 
 use super::metrics::ConsistencySummary;
 use super::profile::Profiler;
-use super::simulated::{SampleClock, SensorParams, due, interpolate};
+use super::simulated::{SampleClock, due, interpolate};
 use super::source::{Arrival, Now, RadarInput, Source};
 use super::summary::RunSummary;
 use super::summary::SafetySummary;
@@ -391,7 +391,7 @@ fn load_spec(
             }
             native::read_uwb(f, &map.anchors, &parts.uwb)
         }
-        _ => read_uwb(f, &ranges),
+        _ => read_uwb(f, &ranges, parts.uwb.latency_us),
     })?;
     let (radar, radar_report) = optional(path, "radar", spec.radar.as_ref(), |f| {
         if f.format == Format::TiMmwaveUart {
@@ -753,17 +753,17 @@ fn check_increasing<'r>(
 
 /// The UWB stream: our `uwb.csv` with the ranges of `uwb_ranges.csv` by arrival time (a cycle
 /// with ranges and no fix is a measurement without a fix, measured when its arrival says
-/// less the tag's modelled latency).
+/// less the tag's latency `latency_us`, µs, the capture's parameters').
 fn read_uwb(
     file: &StreamFile<'_>,
     ranges: &[(TimeUs, AnchorRange)],
+    latency_us: TimeUs,
 ) -> Result<(Vec<Recorded<UwbMeasurement>>, StreamReport), LoadError> {
     if file.format != Format::FeelUwbCsv {
         return Err(file.wrong_format("our `uwb.csv`, a DWM1001 `lec` or TLV log"));
     }
     let rows: Vec<UwbFixRow> = samples::read(file.text()?).map_err(|e| file.error(e))?;
     check_increasing(file, rows.iter().map(|r| &r.fix))?;
-    let latency_us = SensorParams::default().uwb.latency_us;
     let mut fixes: Vec<Fix<f64>> = Vec::with_capacity(rows.len());
     let mut skipped = 0;
     for r in &rows {
