@@ -385,3 +385,75 @@ fn bad_native_manifests_and_files_exit_2_naming_file_place_field_and_value() {
         ],
     );
 }
+
+/// RMS of `v`.
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+#[test]
+fn calibrating_the_radar_from_a_native_moving_capture_gives_the_runs_own_ego_velocity_error() {
+    // Two ways to the Doppler ego-velocity's error on E1's straight: `feel calibrate radar` on
+    // the `.dat` against `truth.csv` (frames timed by the 130 Hz period), and the run's own
+    // fixes (`radar.csv` of `--samples`) against the truth's central differences. Along the
+    // track (x) the two see the same frames the same way; across it the run rotates by the
+    // IMU's heading and the calibration by the truth's, which may differ by a fraction of a
+    // degree (1.11 m/s × 0.1° = 2 mm/s at most in y).
+    let dir = native_run("calibrate-radar");
+    let cal = dir.join("cal.json");
+    ok(&[
+        "calibrate",
+        "radar",
+        "--moving",
+        &dir.join("native/radar.dat").display().to_string(),
+        "--truth",
+        &dir.join("native/truth.csv").display().to_string(),
+        "--frame-period-ms",
+        &(1000.0 / 130.0).to_string(),
+        "--json",
+        &cal.display().to_string(),
+    ]);
+    let report = json(&cal);
+    let figure = |name: &str| {
+        let f = report["figures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap_or_else(|| panic!("no figure {name}: {report}"));
+        (
+            f["estimate"]["value"].as_f64().unwrap(),
+            f["estimate"]["sigma"].as_f64().unwrap(),
+        )
+    };
+    let truth: Vec<samples::TruthRow> = samples::read(&read(&dir, "samples/truth.csv")).unwrap();
+    let fixes: Vec<samples::RadarFixRow> = samples::read(&read(&dir, "samples/radar.csv")).unwrap();
+    let velocity = |t_us: u64| {
+        let i = truth
+            .partition_point(|r| r.t_us < t_us)
+            .clamp(1, truth.len() - 2);
+        let (a, b) = (&truth[i - 1], &truth[i + 1]);
+        let dt = (b.t_us - a.t_us) as f64 * 1e-6;
+        ((b.x_m - a.x_m) / dt, (b.y_m - a.y_m) / dt)
+    };
+    let (mut ex, mut ey) = (Vec::new(), Vec::new());
+    for f in &fixes {
+        let (vx, vy) = velocity(f.fix.t_meas_us);
+        ex.push(f.fix.vx_mps - vx);
+        ey.push(f.fix.vy_mps - vy);
+    }
+    let (run_x, run_y) = (rms(&ex), rms(&ey));
+    let ((cal_x, sigma_x), (cal_y, _)) = (
+        figure("ego-velocity error x (world), RMS"),
+        figure("ego-velocity error y (world), RMS"),
+    );
+    println!(
+        "ego-velocity RMS, m/s: x {cal_x:.5} ± {sigma_x:.5} calibrated, {run_x:.5} in the run; y {cal_y:.5}, {run_y:.5}"
+    );
+    assert_eq!(figure("ego-velocity fits").0, 1.0, "every frame fits");
+    assert!(
+        (cal_x - run_x).abs() < 3.0 * sigma_x,
+        "x: {cal_x} vs {run_x}"
+    );
+    assert!((cal_y - run_y).abs() < 0.002, "y: {cal_y} vs {run_y}");
+}
