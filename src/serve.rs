@@ -5,13 +5,17 @@
 //! - radar data port: `radar.dat`, one UART packet at a time, at its frame's time (the
 //!   header's R4F cycle counter, 200 MHz, unwrapped; its zero at time 0);
 //! - UWB shell: `uwb.lec`, one line at a time, at its host time;
-//! - IMU: `imu_raw.csv`, the header first, then one line at a time, at its `t_us`.
+//! - IMU: `imu_raw.csv`, the header first, then one line at a time, at its `t_us`;
+//! - UWB UART API (`uwb.tlv`): answers each `dwm_loc_get` request (type 0x0C, length 0) with
+//!   the latest response the log holds by now, as the tag answers its host; any other
+//!   request with status 1 (unknown command), as PANS does.
 //!
 //! Each pty is in raw mode (no echo, no line editing, bytes as they are). Writes block while
 //! a reader's buffer is full, as a pty does, so no byte is lost; at the end of the files the
 //! server waits until every byte queued has been read, then removes the symlinks. Ctrl-C
 //! (SIGINT) or SIGTERM ends it at once, also removing them.
 
+use std::io::Write as _;
 use std::os::fd::{AsFd, OwnedFd};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -30,13 +34,16 @@ use nix::sys::termios::{SetArg, cfmakeraw, tcgetattr, tcsetattr};
 /// one IMU period (1 kHz), so that no two chunks of a part are due at the same instant.
 const LAP_GAP_US: u64 = 1000;
 
+/// Bytes and the capture time they are due, µs.
+type Timed = (u64, Vec<u8>);
+
 /// A part's stream: its name, its file and symlink names, and its chunks of bytes with the
 /// time each is sent, µs on the capture's clock.
 struct Part {
     name: &'static str,
     file: PathBuf,
     link: PathBuf,
-    chunks: Vec<(u64, Vec<u8>)>,
+    chunks: Vec<Timed>,
 }
 
 /// A pty: the master written to, the slave kept open (so that bytes queue until a reader
@@ -56,7 +63,7 @@ enum ServeError {
 /// Splits `bytes` at each magic word: each chunk is a packet (bytes before the first magic
 /// word go with the first), timed by its header's cycle counter, unwrapped across its 32-bit
 /// wraps (frames < 21.47 s apart). A chunk whose header cannot be read keeps the last time.
-fn radar_chunks(bytes: &[u8]) -> Vec<(u64, Vec<u8>)> {
+fn radar_chunks(bytes: &[u8]) -> Vec<Timed> {
     let mut starts: Vec<usize> = bytes
         .windows(radar::MAGIC.len())
         .enumerate()
@@ -82,7 +89,7 @@ fn radar_chunks(bytes: &[u8]) -> Vec<(u64, Vec<u8>)> {
 
 /// Lines of `text` with their line ends, each timed by `time` (a line without one keeps the
 /// last time).
-fn line_chunks(text: &str, time: impl Fn(&str) -> Option<u64>) -> Vec<(u64, Vec<u8>)> {
+fn line_chunks(text: &str, time: impl Fn(&str) -> Option<u64>) -> Vec<Timed> {
     let mut t = 0;
     text.split_inclusive('\n')
         .map(|line| {
@@ -139,6 +146,81 @@ fn parts(dir: &Path) -> Result<Vec<Part>, ServeError> {
         )));
     }
     Ok(out)
+}
+
+/// TLV request type of `dwm_loc_get` (DWM1001 Firmware API Guide, §5.3.10: type 0x0C, no
+/// value).
+const DWM_LOC_GET: u8 = 0x0C;
+
+/// The UART API's `dwm_loc_get` responses of DIR's `uwb.tlv` with their host times, µs, in
+/// time order (`None`: no TLV log).
+fn api_responses(dir: &Path) -> Result<Option<(PathBuf, Vec<Timed>)>, ServeError> {
+    let path = dir.join("uwb.tlv");
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(ServeError::Input(format!("{}: {e}", path.display()))),
+    };
+    let log = uwb::read_tlv_log(&bytes);
+    if let Some(bad) = log.bad.first() {
+        return Err(ServeError::Input(format!(
+            "{}: byte {}: {}",
+            path.display(),
+            bad.offset,
+            bad.error
+        )));
+    }
+    let responses = log
+        .records
+        .iter()
+        .map(|r| {
+            uwb::write_loc_response(&r.response)
+                .map(|bytes| (r.t_us, bytes))
+                .map_err(|e| ServeError::Input(format!("{}: {e}", path.display())))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some((path, responses)))
+}
+
+/// The answer to one UART API request of type `kind`: `dwm_loc_get` gets the latest of
+/// `responses` at or before `now_us` (status 0 and nothing else before the first), any other
+/// request status 1.
+fn api_answer(kind: u8, responses: &[Timed], now_us: u64) -> Vec<u8> {
+    if kind != DWM_LOC_GET {
+        return vec![uwb::TLV_STATUS, 1, 1];
+    }
+    match responses.partition_point(|r| r.0 <= now_us).checked_sub(1) {
+        Some(i) => responses[i].1.clone(),
+        None => vec![uwb::TLV_STATUS, 1, 0],
+    }
+}
+
+/// Answers the UART API requests read from `master` with [`api_answer`] at the capture time
+/// `now_us()`, until the pty fails.
+fn answer_api(master: &OwnedFd, responses: &[Timed], now_us: impl Fn() -> u64) {
+    let mut pending = Vec::new();
+    let mut buf = [0u8; 256];
+    loop {
+        match nix::unistd::read(master, &mut buf) {
+            Ok(0) => return,
+            Ok(n) => pending.extend_from_slice(&buf[..n]),
+            Err(nix::errno::Errno::EINTR | nix::errno::Errno::EAGAIN) => continue,
+            // EIO: no reader has the slave open (yet, or any more); wait for one.
+            Err(nix::errno::Errno::EIO) => {
+                std::thread::sleep(Duration::from_millis(10));
+                continue;
+            }
+            Err(_) => return,
+        }
+        // Whole requests: a type byte, a length byte, the value.
+        while pending.len() >= 2 && pending.len() >= 2 + usize::from(pending[1]) {
+            let answer = api_answer(pending[0], responses, now_us());
+            pending.drain(..2 + usize::from(pending[1]));
+            if write_all(master, &answer).is_err() {
+                return;
+            }
+        }
+    }
 }
 
 /// A raw-mode pty.
@@ -206,6 +288,8 @@ pub fn serve(dir: &Path, speed: f64, looped: bool) -> ExitCode {
 
 fn run(dir: &Path, speed: f64, looped: bool) -> Result<(), ServeError> {
     let parts = parts(dir)?;
+    let api = api_responses(dir)?;
+    let streams = parts.len();
     let system = |what: &str, e: &dyn std::fmt::Display| ServeError::System(format!("{what}: {e}"));
     // Block the signals in every thread (the ones spawned below inherit the mask); one thread
     // waits for them.
@@ -251,7 +335,9 @@ fn run(dir: &Path, speed: f64, looped: bool) -> Result<(), ServeError> {
             return Err(system(&part.link.display().to_string(), &e));
         }
         links.push(part.link.clone());
-        println!(
+        // A reader of the listing who has gone (`| head`) does not stop the serving.
+        let _ = writeln!(
+            std::io::stdout(),
             "{:<6} {}  {}  ({}, {} chunk(s))",
             part.name,
             pty.path.display(),
@@ -286,13 +372,41 @@ fn run(dir: &Path, speed: f64, looped: bool) -> Result<(), ServeError> {
             let _ = tx.send(Event::Done(master));
         });
     }
+    if let Some((file, responses)) = api {
+        let pty = raw_pty().map_err(|e| system("opening a pseudo-terminal", &e))?;
+        let link = dir.join("uwb-api.tty");
+        let _ = std::fs::remove_file(&link);
+        if let Err(e) = std::os::unix::fs::symlink(&pty.path, &link) {
+            remove(&links);
+            return Err(system(&link.display().to_string(), &e));
+        }
+        links.push(link.clone());
+        let _ = writeln!(
+            std::io::stdout(),
+            "{:<6} {}  {}  ({}, {} response(s), answered on request)",
+            "uwb-api",
+            pty.path.display(),
+            link.display(),
+            file.display(),
+            responses.len()
+        );
+        slaves.push(pty.slave);
+        let lap_us = span_us + LAP_GAP_US;
+        std::thread::spawn(move || {
+            let now_us = || {
+                let elapsed = (start.elapsed().as_secs_f64() * 1e6 * speed) as u64;
+                first_us + if looped { elapsed % lap_us } else { elapsed }
+            };
+            answer_api(&pty.master, &responses, now_us);
+        });
+    }
     let _ = std::io::Write::flush(&mut std::io::stdout());
     let mut masters = Vec::new();
     let outcome = loop {
         match rx.recv() {
             Ok(Event::Done(master)) => {
                 masters.push(master);
-                if masters.len() == links.len() {
+                if masters.len() == streams {
                     break Ok(true);
                 }
             }

@@ -457,3 +457,91 @@ fn calibrating_the_radar_from_a_native_moving_capture_gives_the_runs_own_ego_vel
     );
     assert!((cal_y - run_y).abs() < 0.002, "y: {cal_y} vs {run_y}");
 }
+
+/// Writes `request` to the UART API pty `file` and reads one whole `dwm_loc_get` answer.
+#[cfg(unix)]
+fn api_request(file: &mut std::fs::File, request: &[u8]) -> Vec<u8> {
+    use std::io::{Read as _, Write as _};
+    file.write_all(request).unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 512];
+    loop {
+        // A whole answer: the status TLV, then TLVs each as long as its length byte says.
+        let mut at = 0;
+        while at + 2 <= got.len() && at + 2 + usize::from(got[at + 1]) <= got.len() {
+            at += 2 + usize::from(got[at + 1]);
+        }
+        if at == got.len() && at >= 3 && (request[0] != 0x0C || got.len() > 3 || at == 3) {
+            // A status alone answers anything but `dwm_loc_get`; give the rest a moment.
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            if !has_more(file) {
+                return got;
+            }
+        }
+        let n = file.read(&mut buf).unwrap();
+        got.extend_from_slice(&buf[..n]);
+    }
+}
+
+/// Whether `file` (a pty) has bytes to read now.
+#[cfg(unix)]
+fn has_more(file: &std::fs::File) -> bool {
+    use nix::poll::{PollFd, PollFlags, PollTimeout, poll};
+    use std::os::fd::AsFd as _;
+    let mut fds = [PollFd::new(file.as_fd(), PollFlags::POLLIN)];
+    poll(&mut fds, PollTimeout::ZERO).is_ok_and(|n| n > 0)
+}
+
+#[cfg(unix)]
+#[test]
+fn serve_answers_dwm_loc_get_on_the_uart_api_pty_with_the_logs_response_by_then() {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let dir = native_run("native-serve-api").join("native");
+    let log = uwb::read_tlv_log(&std::fs::read(dir.join("uwb.tlv")).unwrap());
+    let (mut child, _) = serve(&dir, &["--speed", "4"]);
+    let link = dir.join("uwb-api.tty");
+    for _ in 0..200 {
+        if link.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let mut api = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .custom_flags(nix::libc::O_NOCTTY)
+        .open(&link)
+        .unwrap();
+    // An unknown request (type 0x0A, no value): status 1.
+    assert_eq!(api_request(&mut api, &[0x0A, 0x00]), [0x40, 1, 1]);
+    // dwm_loc_get twice: two of the log's responses, as many cycles apart (10 Hz) as capture
+    // time passed between the answers (4× the wall time), which lies between the wall
+    // times from the first answer's return to the second request, and from the first
+    // request to the second answer's return; ± 1 cycle for where in a cycle each fell.
+    let index_of = |answer: &[u8]| {
+        let (response, _) = uwb::read_loc_response(answer).unwrap();
+        log.records
+            .iter()
+            .position(|r| r.response == response)
+            .expect("an answer the log holds")
+    };
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let asked_first = std::time::Instant::now();
+    let first = index_of(&api_request(&mut api, &[0x0C, 0x00]));
+    let answered_first = std::time::Instant::now();
+    std::thread::sleep(std::time::Duration::from_millis(250));
+    let asked_second = std::time::Instant::now();
+    let second = index_of(&api_request(&mut api, &[0x0C, 0x00]));
+    let answered_second = std::time::Instant::now();
+    let cycles =
+        |from: std::time::Instant, to: std::time::Instant| (to - from).as_secs_f64() * 4.0 * 10.0;
+    let fewest = cycles(answered_first, asked_second).floor() - 1.0;
+    let most = cycles(asked_first, answered_second).ceil() + 1.0;
+    println!("dwm_loc_get answered with records {first} and {second}: {fewest} to {most} apart");
+    let apart = (second - first) as f64;
+    assert!((fewest..=most).contains(&apart), "{first} → {second}");
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    assert!(child.wait().unwrap().success());
+    assert!(std::fs::symlink_metadata(&link).is_err(), "link left");
+}
