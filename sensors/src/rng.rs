@@ -59,9 +59,31 @@ impl Keyed {
     /// a channel; 0 when there is one): the same numbers each time they are asked for.
     #[inline]
     pub fn draws(&self, event: u64, item: u64) -> Draws {
-        let at = mix64(self.base ^ mix64(event.wrapping_add(GAMMA)));
+        self.at(event).draws(item)
+    }
+
+    /// The draws about `event` for many items (a radar frame's rays): the event's part of
+    /// the key mixed once; `keyed.at(e).draws(i)` is `keyed.draws(e, i)`.
+    #[inline]
+    pub fn at(&self, event: u64) -> KeyedEvent {
+        KeyedEvent {
+            base: mix64(self.base ^ mix64(event.wrapping_add(GAMMA))),
+        }
+    }
+}
+
+/// One event of a stream (see [`Keyed::at`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KeyedEvent {
+    base: u64,
+}
+
+impl KeyedEvent {
+    /// The draws about `item` at this event.
+    #[inline]
+    pub fn draws(&self, item: u64) -> Draws {
         Draws {
-            state: mix64(at ^ item.wrapping_mul(GAMMA).wrapping_add(1)),
+            state: mix64(self.base ^ item.wrapping_mul(GAMMA).wrapping_add(1)),
         }
     }
 }
@@ -131,6 +153,10 @@ mod tests {
         assert_ne!(first(1_200_000, 2), first(2, 1_200_000));
         assert_ne!(first(0, 0), Keyed::new(2, "uwb").draws(0, 0).next_u64());
         assert_ne!(first(0, 0), Keyed::new(1, "imu").draws(0, 0).next_u64());
+        let at = k.at(1_200_000);
+        for item in [0, 2, OBJECT] {
+            assert_eq!(at.draws(item), k.draws(1_200_000, item));
+        }
     }
 
     /// Keys that differ in one counter (consecutive instants, neighbouring items) must not

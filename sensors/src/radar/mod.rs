@@ -478,8 +478,8 @@ pub struct Awr1843 {
     /// Per ray, the nearest mover's hit short of the static return and its velocity, m/s
     /// (empty without movers).
     mover_hits: Vec<Option<(FanHit, Vector2<f64>)>>,
-    /// Per point of the frame so far, its resolution cell (see [`Cell`]).
-    cells: Vec<Cell>,
+    /// Per point of the frame so far, its resolution cell (see [`FrameCells`]).
+    cells: FrameCells,
 }
 
 /// What a point's resolution cell has gathered: its summed power and power-weighted angle
@@ -492,6 +492,131 @@ struct Cell {
     u: f64,
     /// Whether more than one return merged (the azimuth is then `u`'s).
     merged: bool,
+    /// Its slot in [`FrameCells::heads`].
+    slot: u32,
+    /// 1 + the index of the next older cell of the same slot; 0: none.
+    older: u32,
+}
+
+/// How near two returns must be to merge: within one resolution cell `cell` of angle
+/// coordinate, and in one range bin and one Doppler bin (half a bin `half_dr`, m, and
+/// `half_dv`, m/s, apart at most: both sit on the bins).
+#[derive(Clone, Copy, Debug)]
+struct MergeLimits {
+    cell: f64,
+    half_dr: f64,
+    half_dv: f64,
+}
+
+/// Most range-bin slots of [`FrameCells::heads`]: farther bins share the last (an engineering
+/// bound on the scratch; 4096 bins are 160 m at the default 3.9 cm).
+const MAX_RANGE_SLOTS: usize = 4096;
+
+/// The frame's points' resolution cells, one per point in the points' order, chained by range
+/// bin so that a return finds the points of its bin without a scan over the frame.
+#[derive(Clone, Debug)]
+struct FrameCells {
+    cells: Vec<Cell>,
+    /// Per range bin (the farthest share the last slot), 1 + the index of its newest cell;
+    /// 0: none.
+    heads: Vec<u32>,
+    /// 1 / range resolution, 1/m.
+    bins_per_m: f64,
+}
+
+impl FrameCells {
+    /// Room for `points` cells, ranges to `max_range_m` on bins of `range_resolution_m`.
+    fn new(points: usize, max_range_m: f64, range_resolution_m: f64) -> Self {
+        // Two bins of slack for range noise past the maximum range.
+        let bins = (max_range_m / range_resolution_m + 2.0).min(MAX_RANGE_SLOTS as f64);
+        Self {
+            cells: Vec::with_capacity(points),
+            heads: vec![0; bins as usize + 1],
+            bins_per_m: 1.0 / range_resolution_m,
+        }
+    }
+
+    /// Forgets the frame.
+    fn clear(&mut self) {
+        for c in &self.cells {
+            self.heads[c.slot as usize] = 0;
+        }
+        self.cells.clear();
+    }
+
+    /// The slot of range `range_m` (positive, on the bins: its bin index, exactly).
+    #[inline]
+    fn slot(&self, range_m: f64) -> usize {
+        ((range_m * self.bins_per_m + 0.5) as usize).min(self.heads.len() - 1)
+    }
+
+    /// Adds `point`, at angle coordinate `u`, to the frame's `points`: merged (with `merge`)
+    /// into the newest earlier point within its limits, else a point of its own. The rays
+    /// come in azimuth order, so the search ends at the first point, newest first, that is
+    /// a cell or more back in angle (one whose azimuth noise put it out of order can hide an
+    /// earlier point of the cell: a merge missed, rarely). A point within the limits is in
+    /// the return's range bin, so only that bin's chain is searched for it; then the points
+    /// after it are checked for one a cell back, which would have ended the search first.
+    fn add(
+        &mut self,
+        points: &mut Vec<RadarPoint>,
+        point: RadarPoint,
+        u: f64,
+        merge: Option<MergeLimits>,
+    ) {
+        let slot = self.slot(point.range_m);
+        if let Some(m) = merge
+            && let Some(i) = self.merge_target(points, &point, u, slot, m)
+        {
+            let (q, c) = (&mut points[i], &mut self.cells[i]);
+            c.power += point.snr;
+            c.u += point.snr / c.power * (u - c.u);
+            c.merged = true;
+            q.snr = c.power;
+            q.ghost &= point.ghost;
+            return;
+        }
+        points.push(point);
+        self.cells.push(Cell {
+            power: point.snr,
+            u,
+            merged: false,
+            slot: slot as u32,
+            older: self.heads[slot],
+        });
+        self.heads[slot] = self.cells.len() as u32;
+    }
+
+    /// The index of the point `point` (at angle coordinate `u`, range slot `slot`) merges
+    /// into, if any (see [`FrameCells::add`]).
+    #[inline]
+    fn merge_target(
+        &self,
+        points: &[RadarPoint],
+        point: &RadarPoint,
+        u: f64,
+        slot: usize,
+        m: MergeLimits,
+    ) -> Option<usize> {
+        let ends_search = |c: &Cell| u - c.u >= m.cell;
+        let mut link = self.heads[slot];
+        while link != 0 {
+            let i = link as usize - 1;
+            let c = &self.cells[i];
+            if ends_search(c) {
+                return None;
+            }
+            let q = &points[i];
+            if (q.range_m - point.range_m).abs() < m.half_dr
+                && u - c.u > -m.cell
+                && (q.radial_mps - point.radial_mps).abs() < m.half_dv
+            {
+                return (!self.cells[i + 1..].iter().any(ends_search)).then_some(i);
+            }
+            link = c.older;
+        }
+        None
+    }
 }
 
 impl Awr1843 {
@@ -529,7 +654,7 @@ impl Awr1843 {
             ln_pfa: p.false_alarm_probability.ln(),
             returns: FanCast::new(p.rays),
             mover_hits: Vec::with_capacity(p.rays),
-            cells: Vec::with_capacity(p.rays + 16),
+            cells: FrameCells::new(p.rays + 16, p.max_range_m, p.range_resolution_m),
             p,
         })
     }
@@ -623,6 +748,7 @@ impl Awr1843 {
         // Room for a return per ray and a few ghosts and false alarms: no reallocation.
         let mut points: Vec<RadarPoint> = Vec::with_capacity(self.p.rays + 16);
         self.cells.clear();
+        let instant = self.keyed.at(truth.t_us);
         for j in 0..self.p.rays {
             let mut hit = self.returns.hits[j];
             let d = self.returns.dirs[j];
@@ -636,7 +762,7 @@ impl Awr1843 {
                 continue;
             }
             // This ray's detection, noise and ghost at this instant, whatever the frame rate.
-            self.rng = self.keyed.draws(truth.t_us, j as u64);
+            self.rng = instant.draws(j as u64);
             let cos_inc = hit.normal.dot(&d).abs();
             let snr = self.snr(hit.material, hit.distance_m, cos_inc);
             if !self.detect(snr) {
@@ -664,7 +790,7 @@ impl Awr1843 {
                 self.ghost(origin, d, hit, cos_inc, j, radial, &mut points);
             }
         }
-        self.rng = self.keyed.draws(truth.t_us, CLUTTER_ITEM);
+        self.rng = instant.draws(CLUTTER_ITEM);
         self.clutter(&mut points);
         self.report(&mut points);
         RadarCloud {
@@ -686,41 +812,15 @@ impl Awr1843 {
 
     /// Adds a return (direct or ghost) to the frame's points: merged into an earlier point in
     /// its range bin and Doppler bin whose angle coordinate is within one resolution cell
-    /// (with `merge_cells`), else a point of its own. The rays come in azimuth order, so
-    /// the search stops at the first point a cell or more back (one whose azimuth noise put
-    /// it out of order can hide an earlier point of the cell: a merge missed, rarely).
+    /// (with `merge_cells`), else a point of its own (see [`FrameCells::add`]).
     fn add_return(&mut self, points: &mut Vec<RadarPoint>, point: RadarPoint) {
         let u = self.angle_coordinate(point.azimuth_rad);
-        if self.p.merge_cells {
-            let cell = self.model.azimuth_resolution_rad;
-            let (half_dr, half_dv) = (
-                0.5 * self.p.range_resolution_m,
-                0.5 * self.p.velocity_resolution_mps,
-            );
-            for (q, c) in points.iter_mut().zip(self.cells.iter_mut()).rev() {
-                let du = u - c.u;
-                if du >= cell {
-                    break;
-                }
-                if (q.range_m - point.range_m).abs() < half_dr
-                    && du > -cell
-                    && (q.radial_mps - point.radial_mps).abs() < half_dv
-                {
-                    c.power += point.snr;
-                    c.u += point.snr / c.power * (u - c.u);
-                    c.merged = true;
-                    q.snr = c.power;
-                    q.ghost &= point.ghost;
-                    return;
-                }
-            }
-        }
-        points.push(point);
-        self.cells.push(Cell {
-            power: point.snr,
-            u,
-            merged: false,
+        let merge = self.p.merge_cells.then_some(MergeLimits {
+            cell: self.model.azimuth_resolution_rad,
+            half_dr: 0.5 * self.p.range_resolution_m,
+            half_dv: 0.5 * self.p.velocity_resolution_mps,
         });
+        self.cells.add(points, point, u, merge);
     }
 
     /// The frame as the part reports it: merged points at their cells' power-weighted
@@ -731,6 +831,7 @@ impl Awr1843 {
         for (i, q) in points.iter_mut().enumerate() {
             // Clutter comes after the returns, without a cell.
             let (u, merged) = self
+                .cells
                 .cells
                 .get(i)
                 .map_or((None, false), |c| (Some(c.u), c.merged));

@@ -1310,6 +1310,86 @@ mod angles {
         }
     }
 
+    /// The merge as a backward scan over the whole frame (the second method): the newest
+    /// point within the limits before the first one a cell or more back, as (points, cells'
+    /// power and angle coordinate and whether merged).
+    fn scan_merge(
+        returns: &[(RadarPoint, f64)],
+        m: MergeLimits,
+    ) -> Vec<(RadarPoint, f64, f64, bool)> {
+        let mut out: Vec<(RadarPoint, f64, f64, bool)> = Vec::new();
+        'next: for &(point, u) in returns {
+            for (q, power, cu, merged) in out.iter_mut().rev() {
+                let du = u - *cu;
+                if du >= m.cell {
+                    break;
+                }
+                if (q.range_m - point.range_m).abs() < m.half_dr
+                    && du > -m.cell
+                    && (q.radial_mps - point.radial_mps).abs() < m.half_dv
+                {
+                    *power += point.snr;
+                    *cu += point.snr / *power * (u - *cu);
+                    *merged = true;
+                    q.snr = *power;
+                    q.ghost &= point.ghost;
+                    continue 'next;
+                }
+            }
+            out.push((point, point.snr, u, false));
+        }
+        out
+    }
+
+    #[test]
+    fn indexed_merging_merges_as_a_scan_over_the_frame_does() {
+        // Frames of returns in azimuth order with azimuth noise that puts some out of order,
+        // on a few range and Doppler bins (many merges), ranges past the last slot included:
+        // the chains by range bin give the scan's points bit for bit, frame after frame.
+        let p = Awr1843Params::default();
+        let m = MergeLimits {
+            cell: p.azimuth_resolution_rad(),
+            half_dr: 0.5 * p.range_resolution_m,
+            half_dv: 0.5 * p.velocity_resolution_mps,
+        };
+        let mut cells = FrameCells::new(p.rays + 16, 1.0, p.range_resolution_m);
+        let mut rng = crate::rng::stream(5, "merge frames");
+        let (mut merges, mut out_of_order) = (0, 0);
+        for _ in 0..300 {
+            let n = rng.random_range(1..150);
+            let returns: Vec<(RadarPoint, f64)> = (0..n)
+                .map(|j| {
+                    let u = -0.9 + 1.8 * j as f64 / n as f64 + 0.05 * rng.random::<f64>();
+                    let point = RadarPoint {
+                        range_m: f64::from(rng.random_range(1..40u32)) * p.range_resolution_m,
+                        azimuth_rad: u.asin(),
+                        radial_mps: f64::from(rng.random_range(-2..2i32))
+                            * p.velocity_resolution_mps,
+                        snr: 10.0 + 1000.0 * rng.random::<f64>(),
+                        ghost: rng.random::<f64>() < 0.2,
+                    };
+                    (point, u)
+                })
+                .collect();
+            out_of_order += returns.windows(2).filter(|w| w[1].1 < w[0].1).count();
+            let expected = scan_merge(&returns, m);
+            cells.clear();
+            let mut points = Vec::new();
+            for &(point, u) in &returns {
+                cells.add(&mut points, point, u, Some(m));
+            }
+            assert_eq!(points.len(), expected.len());
+            for ((q, c), (eq, power, u, merged)) in points.iter().zip(&cells.cells).zip(&expected) {
+                assert_eq!((q, c.power, c.u, c.merged), (eq, *power, *u, *merged));
+            }
+            merges += returns.len() - points.len();
+        }
+        assert!(
+            merges > 1000 && out_of_order > 1000,
+            "{merges} merges, {out_of_order} out of order"
+        );
+    }
+
     #[test]
     fn the_point_cap_keeps_the_strongest() {
         let scene = cluttered();
