@@ -293,11 +293,11 @@ impl SurfaceCache {
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
     }
 
-    /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
-    /// (normal, signed distance m): that of the ray through it (seen from `origin`), or on
-    /// a disc the nearest of that ray's and its neighbours' tangent lines. `None`: outside
-    /// the fan, nothing there, a ray beside an edge, or one within [`PAIRING_SIGMAS`] σ of a
-    /// corner. There the point could lie on either surface, and pairing it with the one the
+    /// The line point `world` is paired with, as (normal, signed distance m): that of the
+    /// ray through it (seen from `origin`), or on a disc the nearest of that ray's and its
+    /// neighbours' tangent lines. `None`: outside the fan, nothing there, a ray beside an
+    /// edge, or one within `corner_clearance_rays` rays of a corner ([`PAIRING_SIGMAS`] σ of
+    /// the point's azimuth noise, see [`MatchPoint`]). There the point could lie on either surface, and pairing it with the one the
     /// estimate favours only reinforces the estimate's error: with one ray of margin, end-wall
     /// points a few σ of azimuth noise from a corner were paired with the side wall as the
     /// side walls left the fan, and gave fixes 0.3 m off across the room with σ 0.06 m.
@@ -305,7 +305,7 @@ impl SurfaceCache {
         &self,
         fan: &Fan,
         world: Vector2<f64>,
-        azimuth_sigma_rad: f64,
+        corner_clearance_rays: f64,
     ) -> Option<(Vector2<f64>, f64)> {
         // In the cast's sensor frame, where the bearing needs no wrapping.
         let rel = self
@@ -320,10 +320,7 @@ impl SurfaceCache {
         }
         let j = index as usize;
         let line = &self.lines[j];
-        if !line.interior
-            || f64::from(line.corner_clearance)
-                < PAIRING_SIGMAS * azimuth_sigma_rad * fan.rays_per_rad
-        {
+        if !line.interior || f64::from(line.corner_clearance) < corner_clearance_rays {
             return None;
         }
         let distance = |l: &SurfaceLine| (l.normal, l.normal.dot(&(world - l.point)));
@@ -336,6 +333,23 @@ impl SurfaceCache {
             Some(distance(line))
         }
     }
+}
+
+/// A point offered to the map match, as every ICP iteration uses it.
+#[derive(Clone, Copy, Debug)]
+struct MatchPoint {
+    /// Its index in the cloud.
+    index: usize,
+    /// Unit direction of its ray, world frame.
+    radial: Vector2<f64>,
+    /// Its offset from the sensor, world frame, m.
+    offset: Vector2<f64>,
+    /// Range, m.
+    range_m: f64,
+    noise: PointNoise,
+    /// [`PAIRING_SIGMAS`] σ of its azimuth noise, in rays: the clearance from a corner the
+    /// surface under it needs (see [`SurfaceCache::pair`]).
+    corner_clearance_rays: f64,
 }
 
 /// The radar's localization: Doppler ego-velocity, ASA's nearest obstacle and the match of
@@ -366,6 +380,8 @@ pub struct RadarLocalizer {
     point_noise: Vec<PointNoise>,
     /// (normal, residual m, variance m²) of every pair of the match's last iteration.
     pairs: Vec<(Vector2<f64>, f64, f64, usize)>,
+    /// The points offered to the match.
+    match_points: Vec<MatchPoint>,
     /// Indices of the points a nearest-return search runs over (reused).
     members: Vec<usize>,
     /// Prior: time, µs, position, velocity (world frame).
@@ -411,6 +427,7 @@ impl RadarLocalizer {
             inliers: Vec::new(),
             point_noise: Vec::new(),
             pairs: Vec::new(),
+            match_points: Vec::new(),
             members: Vec::new(),
             prior: (0, start_position_m.coords, Vector2::zeros()),
             frames_lost: 0,
@@ -706,6 +723,30 @@ impl RadarLocalizer {
         let heading = heading.rad;
         let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
             .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
+        // What of each point offered stays the same from iteration to iteration.
+        self.match_points.clear();
+        self.match_points.extend(
+            points
+                .iter()
+                .zip(&self.point_noise)
+                .zip(dirs)
+                .zip(use_point)
+                .enumerate()
+                .filter(|(_, (_, u))| **u)
+                .map(|(index, (((p, noise), d), _))| {
+                    let radial = rot * d;
+                    MatchPoint {
+                        index,
+                        radial,
+                        offset: radial * p.range_m,
+                        range_m: p.range_m,
+                        noise: *noise,
+                        corner_clearance_rays: PAIRING_SIGMAS
+                            * noise.azimuth_var_rad2.sqrt()
+                            * self.fan.rays_per_rad,
+                    }
+                }),
+        );
         let mut x = prior;
         let mut result = None;
         for _ in 0..self.p.icp_iterations {
@@ -723,34 +764,26 @@ impl RadarLocalizer {
             let (mut info, mut grad, mut tilt) =
                 (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
             self.pairs.clear();
-            for (index, (((p, noise), d), _)) in points
-                .iter()
-                .zip(&self.point_noise)
-                .zip(dirs)
-                .zip(use_point)
-                .enumerate()
-                .filter(|(_, (_, u))| **u)
-            {
-                let radial = rot * d;
-                let offset = radial * p.range_m;
+            for m in &self.match_points {
                 let Some((n, e)) =
                     self.surfaces
-                        .pair(&self.fan, x + offset, noise.azimuth_var_rad2.sqrt())
+                        .pair(&self.fan, x + m.offset, m.corner_clearance_rays)
                 else {
                     continue;
                 };
                 if e.abs() > gate {
                     continue;
                 }
+                let (radial, range_m) = (m.radial, m.range_m);
                 let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
-                let var = n.dot(&radial).powi(2) * noise.range_var_m2
-                    + cross_n * cross_n * p.range_m * p.range_m * noise.azimuth_var_rad2
+                let var = n.dot(&radial).powi(2) * m.noise.range_var_m2
+                    + cross_n * cross_n * range_m * range_m * m.noise.azimuth_var_rad2
                     + map_var;
                 info += n * n.transpose() / var;
                 grad += n * (e / var);
                 // d e / d heading = n · (offset turned by 90°).
-                tilt += n * (n.dot(&Vector2::new(-offset.y, offset.x)) / var);
-                self.pairs.push((n, e, var, index));
+                tilt += n * (n.dot(&Vector2::new(-m.offset.y, m.offset.x)) / var);
+                self.pairs.push((n, e, var, m.index));
             }
             let cov = (info + prior_info).try_inverse()?;
             let step = -(cov * (grad + prior_info * (x - prior)));
