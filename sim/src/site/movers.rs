@@ -9,6 +9,7 @@ use nalgebra::{Point2, Rotation2, Vector2};
 use rand::RngExt;
 
 use super::world::distance_to_segment;
+use crate::angle::rem_euclid;
 
 /// Radius of a person's footprint, m: about the 0.25 m half-width of an adult's shoulders
 /// (engineering estimate; an adult's shoulder breadth is 0.4–0.5 m).
@@ -95,7 +96,7 @@ impl Route {
         let n = self.points.len();
         let total = self.length_m();
         let (s, moving) = if self.looped && total > 0.0 {
-            (walked_m.rem_euclid(total), walking)
+            (rem_euclid(walked_m, total), walking)
         } else {
             (walked_m.min(total), walking && walked_m < total)
         };

@@ -5,6 +5,8 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use nalgebra::{Point2, Vector2};
 
+use crate::angle::rem_euclid;
+
 /// Largest spacing of [`Track::polyline`] points on arcs, m.
 const POLYLINE_ARC_SPACING_M: f64 = 0.05;
 /// A `Path` corner turning by more than 90° whose fillet the clamp would shrink below this
@@ -174,7 +176,7 @@ impl Piece {
                 let dir = arc_direction(sweep_rad);
                 let sweep = sweep_rad.abs();
                 let r = p - center;
-                let delta = (dir * (r.y.atan2(r.x) - start_rad)).rem_euclid(TAU);
+                let delta = rem_euclid(dir * (r.y.atan2(r.x) - start_rad), TAU);
                 // Beyond the end: snap to whichever end is angularly closer.
                 let delta = if delta <= sweep {
                     delta
@@ -572,7 +574,7 @@ impl TrackGeometry {
     /// stays the end and does not wrap to its start.
     pub fn lap_position_m(&self, progress_m: f64) -> f64 {
         if self.closed {
-            progress_m.rem_euclid(self.length_m.max(f64::MIN_POSITIVE))
+            rem_euclid(progress_m, self.length_m.max(f64::MIN_POSITIVE))
         } else {
             progress_m
         }
@@ -582,7 +584,7 @@ impl TrackGeometry {
     /// tracks), m, and `s` measured from that piece's start.
     fn locate(&self, s: f64) -> (usize, f64) {
         let s = if self.closed {
-            s.rem_euclid(self.length_m)
+            rem_euclid(s, self.length_m)
         } else {
             s.clamp(0.0, self.length_m)
         };
@@ -645,7 +647,7 @@ impl TrackGeometry {
         let d = to_m - from_m;
         if self.closed {
             let l = self.length_m;
-            let w = (d + l / 2.0).rem_euclid(l) - l / 2.0;
+            let w = rem_euclid(d + l / 2.0, l) - l / 2.0;
             if w <= -l / 2.0 { w + l } else { w }
         } else {
             d
