@@ -46,10 +46,28 @@ pub fn occupied(
             let q = Point2::new(p.range_m * c, p.range_m * s);
             route_local
                 .windows(2)
-                .any(|leg| distance_to_segment(q, leg[0], leg[1]) <= half)
+                .any(|leg| near_leg(q, leg[0], leg[1], half))
         })
         .nth(CONFIRMING_RETURNS - 1)
         .is_some()
+}
+
+/// Margin of [`near_leg`]'s box, m (far above the rounding of the distance).
+const BOX_MARGIN_M: f64 = 1e-9;
+
+/// Whether `q` lies within `half` of the leg `a`–`b`, m: a point outside the leg's box
+/// widened by `half` (most returns) is farther, and its distance is not computed.
+#[inline]
+fn near_leg(q: Point2<f64>, a: Point2<f64>, b: Point2<f64>, half: f64) -> bool {
+    let reach = half + BOX_MARGIN_M;
+    if q.x < a.x.min(b.x) - reach
+        || q.x > a.x.max(b.x) + reach
+        || q.y < a.y.min(b.y) - reach
+        || q.y > a.y.max(b.y) + reach
+    {
+        return false;
+    }
+    distance_to_segment(q, a, b) <= half
 }
 
 #[cfg(test)]
@@ -64,6 +82,26 @@ mod tests {
             snr: 100.0,
             ghost: false,
         }
+    }
+
+    #[test]
+    fn the_leg_s_box_refuses_only_points_its_distance_refuses() {
+        // Points on a grid about a slanted leg, at the box's edge and just inside the
+        // distance: the box never refuses one the distance takes.
+        let (a, b, half) = (Point2::new(0.3, -0.2), Point2::new(1.4, 0.5), 0.35);
+        let mut near = 0;
+        for i in -40..=60 {
+            for j in -40..=40 {
+                let q = Point2::new(0.03 * f64::from(i), 0.025 * f64::from(j));
+                let by_distance = distance_to_segment(q, a, b) <= half;
+                assert_eq!(near_leg(q, a, b, half), by_distance, "{q}");
+                near += usize::from(by_distance);
+            }
+        }
+        assert!(near > 300, "{near}");
+        // On the box's edge, exactly `half` from the leg's end: taken.
+        let (o, ahead) = (Point2::new(0.0, 0.0), Point2::new(2.0, 0.0));
+        assert!(near_leg(Point2::new(-half, 0.0), o, ahead, half));
     }
 
     #[test]
