@@ -250,6 +250,29 @@ pub(crate) fn ray_segment_from(
     (t > 1e-9 && t < max_m && (0.0..=1.0).contains(&u)).then_some(t)
 }
 
+/// [`ray_segment_from`] for a ray that crosses the segment's line between its ends (a ray of
+/// a fan strictly inside the angular span the segment covers): the same result, without the
+/// test of where along the segment the ray crosses.
+#[inline]
+pub(crate) fn ray_segment_within(
+    d: Vector2<f64>,
+    e: Vector2<f64>,
+    t_num: f64,
+    max_m: f64,
+) -> Option<f64> {
+    let den = cross(d, e);
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    // The same division-free rejection and tests as `ray_segment_from`, less those on u.
+    let bound = den.abs() * (1.0 + 1e-9);
+    if t_num * den <= 0.0 || t_num.abs() > max_m * bound {
+        return None;
+    }
+    let t = t_num / den;
+    (t > 1e-9 && t < max_m).then_some(t)
+}
+
 /// Distance along the unit ray from the origin to the circle of centre `c` (relative to the
 /// ray's origin) and radius `r`, if it hits from outside with `0 < t < max_m`.
 #[inline]

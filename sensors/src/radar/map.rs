@@ -7,7 +7,8 @@ use nalgebra::{Point2, Rotation2, Vector2};
 
 use crate::floor;
 use crate::geometry::{
-    Material, Scene, cross, facing_normal, ray_circle, ray_segment, ray_segment_from, signed_area,
+    Material, Scene, cross, facing_normal, ray_circle, ray_segment, ray_segment_from,
+    ray_segment_within, signed_area,
 };
 
 /// A straight edge of the map.
@@ -254,7 +255,8 @@ impl Fan {
         if last < 0.0 || first >= self.rays as f64 {
             return 0..0;
         }
-        first as usize..(last as usize + 1).min(self.rays)
+        // Both non-negative and far below 2³²: through u32, a cheaper conversion than to usize.
+        first as u32 as usize..(last as u32 as usize + 1).min(self.rays)
     }
 }
 
@@ -332,17 +334,27 @@ impl RadarMap {
             let angle_a = fast_atan2(ra.y, ra.x);
             let aa = wrap_angle(angle_a - heading_rad);
             let delta = wrap_angle(fast_atan2(rb.y, rb.x) - angle_a);
-            let range = if delta.abs() > 0.9 * core::f64::consts::PI {
-                0..fan.rays // passes (almost) through the sensor: test every ray
+            // The rays the edge may meet, and those strictly inside its angular span: more
+            // than 0.9 of a ray from its ends' bearings (the margin and `fast_atan2`'s error
+            // are 0.1 and 0.01 of a ray), which cross it between its ends.
+            let (range, inside) = if delta.abs() > 0.9 * core::f64::consts::PI {
+                (0..fan.rays, 0..0) // passes (almost) through the sensor: test every ray
             } else {
                 let lo = if delta >= 0.0 { aa } else { aa + delta };
-                fan.rays_in(lo, lo + delta.abs())
+                let range = fan.rays_in(lo, lo + delta.abs());
+                let inside = range.start + 1..range.end.saturating_sub(1);
+                (range, inside)
             };
             let normal = facing_normal(ab, -ra);
             let t_num = cross(ra, ab);
             for j in range {
                 let limit = hits[j].distance_m.min(max_m);
-                if let Some(t) = ray_segment_from(dirs[j], ra, ab, t_num, limit) {
+                let t = if inside.contains(&j) {
+                    ray_segment_within(dirs[j], ab, t_num, limit)
+                } else {
+                    ray_segment_from(dirs[j], ra, ab, t_num, limit)
+                };
+                if let Some(t) = t {
                     hits[j] = FanHit {
                         distance_m: t,
                         normal,
