@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use super::map::{self, Fan, FanCast, RadarMap};
 use super::{
-    Awr1843Params, ImuHeading, MountPose, NoiseModel, RadarCloud, RadarFrame, RadarPoint, SENSOR,
-    unit_at,
+    Awr1843Params, AzimuthTerms, ImuHeading, MountPose, NoiseModel, RadarCloud, RadarFrame,
+    RadarPoint, SENSOR, unit_at,
 };
 use crate::error::{SensorError, positive, probability, require};
 use crate::geometry::Scene;
@@ -145,18 +145,70 @@ pub(super) struct PointNoise {
 }
 
 impl PointNoise {
-    /// The noise of a point the radar reports with linear SNR `snr` at an azimuth whose
-    /// cosine is `cos_azimuth`, from the part's documented model `model` (see
-    /// [`NoiseModel`]). The host cannot tell ghosts and clutter from surfaces: one model for
-    /// all. A missing (NaN) or non-positive SNR counts as the smallest positive one, so the
-    /// point keeps no weight in the match.
+    /// The noise of a point the radar reports with linear SNR `snr` at an azimuth where the
+    /// part's documented model `model` (see [`NoiseModel`]) has the azimuth terms `terms`
+    /// ([`NoiseModel::azimuth_terms`] at the azimuth's cosine). The host cannot tell ghosts
+    /// and clutter from surfaces: one model for all. A missing (NaN) or non-positive SNR
+    /// counts as the smallest positive one, so the point keeps no weight in the match.
     #[inline]
-    pub(super) fn of(model: &NoiseModel, snr: f64, cos_azimuth: f64) -> Self {
+    pub(super) fn of(model: &NoiseModel, snr: f64, terms: AzimuthTerms) -> Self {
         let inv_sqrt_snr = 1.0 / snr.max(f64::MIN_POSITIVE).sqrt();
         Self {
             range_var_m2: model.range_var_m2(model.range_sigma_m(inv_sqrt_snr)),
-            azimuth_var_rad2: model.azimuth_terms(cos_azimuth).var_rad2(inv_sqrt_snr),
+            azimuth_var_rad2: terms.var_rad2(inv_sqrt_snr),
         }
+    }
+}
+
+/// The azimuths of the part's angle-FFT grid with their unit vectors and azimuth noise terms,
+/// computed once: a reported azimuth on the grid (every one, from the part) takes them from
+/// here, the same values computing them gives; one off the grid has them computed.
+#[derive(Clone, Debug)]
+struct AzimuthGrid {
+    /// N_fft / 2: grid bins per unit of sin φ.
+    bins_per_sine: f64,
+    /// Per grid azimuth: itself, rad, its unit vector and its terms.
+    entries: Vec<(f64, Vector2<f64>, AzimuthTerms)>,
+}
+
+impl AzimuthGrid {
+    fn new(part: &Awr1843Params, model: &NoiseModel) -> Self {
+        let entries = part
+            .grid_azimuths()
+            .into_iter()
+            .map(|a| {
+                let u = unit_at(a);
+                (a, u, model.azimuth_terms(u.x))
+            })
+            .collect();
+        Self {
+            bins_per_sine: 0.5 * f64::from(part.angle_fft_bins),
+            entries,
+        }
+    }
+
+    /// The unit vector of azimuth `a`, rad, and the azimuth terms there.
+    #[inline]
+    fn at(&self, model: &NoiseModel, a: f64) -> (Vector2<f64>, AzimuthTerms) {
+        self.on_grid(a).unwrap_or_else(|| {
+            let u = unit_at(a);
+            (u, model.azimuth_terms(u.x))
+        })
+    }
+
+    /// The table's unit vector and terms of `a` if it is a grid azimuth.
+    #[inline]
+    fn on_grid(&self, a: f64) -> Option<(Vector2<f64>, AzimuthTerms)> {
+        // The grid bin from sin a to 7e-4 (a − a³/6 + a⁵/120, |a| ≤ 1.2: 0.02 of a bin of
+        // the default 64), then the exact test.
+        let x2 = a * a;
+        let sine = a * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
+        let k = (sine + 1.0) * self.bins_per_sine + 0.5;
+        if !(0.0..self.entries.len() as f64).contains(&k) {
+            return None;
+        }
+        let (grid, u, terms) = self.entries[k as u32 as usize];
+        (grid == a).then_some((u, terms))
     }
 }
 
@@ -318,7 +370,7 @@ impl SurfaceCache {
         if !(0.0..fan.rays as f64).contains(&index) {
             return None;
         }
-        let j = index as usize;
+        let j = index as u32 as usize; // in [0, rays): through u32, a cheaper conversion
         let line = &self.lines[j];
         if !line.interior || f64::from(line.corner_clearance) < corner_clearance_rays {
             return None;
@@ -362,6 +414,8 @@ pub struct RadarLocalizer {
     p: RadarProcessingParams,
     /// The part's measurement noise, for the points' weights.
     model: NoiseModel,
+    /// The part's azimuth grid, for the points' directions and weights.
+    grid: AzimuthGrid,
     /// Its random stream: RANSAC's draws keyed by the cloud's instant.
     keyed: Keyed,
     /// RANSAC's draws for the cloud being processed.
@@ -415,8 +469,10 @@ impl RadarLocalizer {
         )?;
         let fan = Fan::new(part.half_fov_deg.to_radians(), part.rays);
         let keyed = Keyed::new(seed, "radar-processing");
+        let model = NoiseModel::new(part);
         Ok(Self {
-            model: NoiseModel::new(part),
+            grid: AzimuthGrid::new(part, &model),
+            model,
             rng: keyed.draws(0, 0),
             keyed,
             map: RadarMap::new(map),
@@ -450,7 +506,8 @@ impl RadarLocalizer {
     /// The noise the match gives `point` (see [`PointNoise::of`]).
     #[cfg(test)]
     pub(super) fn point_noise(&self, point: &RadarPoint) -> PointNoise {
-        PointNoise::of(&self.model, point.snr, unit_at(point.azimuth_rad).x)
+        let (_, terms) = self.grid.at(&self.model, point.azimuth_rad);
+        PointNoise::of(&self.model, point.snr, terms)
     }
 
     /// Indices (into the last processed cloud's points) of the points its map match paired
@@ -494,14 +551,13 @@ impl RadarLocalizer {
             core::mem::take(&mut self.inliers),
         );
         dirs.clear();
-        dirs.extend(points.iter().map(|p| unit_at(p.azimuth_rad)));
         self.point_noise.clear();
-        self.point_noise.extend(
-            points
-                .iter()
-                .zip(&dirs)
-                .map(|(p, d)| PointNoise::of(&self.model, p.snr, d.x)),
-        );
+        for p in &points {
+            let (u, terms) = self.grid.at(&self.model, p.azimuth_rad);
+            dirs.push(u);
+            self.point_noise
+                .push(PointNoise::of(&self.model, p.snr, terms));
+        }
         let mut v_sensor = None;
         let (velocity, velocity_cov) =
             if let Some((v, c)) = self.ego_velocity(&points, &dirs, &mut inliers) {
@@ -809,5 +865,42 @@ impl RadarLocalizer {
             gate = (0.5 * gate).max(0.5 * self.p.icp_gate_m);
         }
         result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_azimuths_take_what_computing_them_gives() {
+        // Every grid azimuth, and azimuths beside them and off the field of view: the unit
+        // vector and terms of `AzimuthGrid::at` are those of `unit_at` and the model, bit for
+        // bit, from the table on the grid and computed off it.
+        let part = Awr1843Params::default();
+        let model = NoiseModel::new(&part);
+        let grid = AzimuthGrid::new(&part, &model);
+        assert_eq!(grid.entries.len(), 65);
+        let beside = |a: f64| [a, a + 1e-12, a - 0.004, a + 0.011];
+        let on_grid = part.grid_azimuths();
+        // The table serves every grid azimuth inside ±1.2 rad (the field of view and more).
+        let inside: Vec<&f64> = on_grid.iter().filter(|a| a.abs() <= 1.2).collect();
+        assert!(inside.len() > 50);
+        assert!(inside.iter().all(|&&a| grid.on_grid(a).is_some()));
+        let mut azimuths: Vec<f64> = on_grid.into_iter().flat_map(beside).collect();
+        azimuths.extend([-3.0, -1.5, 0.0, 1.3, 2.9, f64::NAN]);
+        for a in azimuths {
+            let (u, terms) = grid.at(&model, a);
+            let expected = unit_at(a);
+            assert_eq!(u.x.to_bits(), expected.x.to_bits(), "{a}");
+            assert_eq!(u.y.to_bits(), expected.y.to_bits(), "{a}");
+            assert_eq!(terms, model.azimuth_terms(expected.x), "{a}");
+        }
+        // Without the grid nothing is tabulated.
+        let off = Awr1843Params {
+            angle_fft_bins: 0,
+            ..part
+        };
+        assert!(AzimuthGrid::new(&off, &model).entries.is_empty());
     }
 }

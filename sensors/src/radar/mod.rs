@@ -217,6 +217,19 @@ impl Awr1843Params {
         latency_us: 2_000,
     };
 
+    /// asin(2k/N_fft − 1) for k = 0..=N_fft: the azimuths of the angle-FFT grid, rad, where
+    /// every azimuth the part reports lies (empty without the grid or without off-boresight
+    /// widening, where the grid is uniform in φ).
+    pub(crate) fn grid_azimuths(&self) -> Vec<f64> {
+        if !self.off_boresight_widening || self.angle_fft_bins == 0 {
+            return Vec::new();
+        }
+        let bins = f64::from(self.angle_fft_bins);
+        (0..=self.angle_fft_bins)
+            .map(|k| (2.0 * f64::from(k) / bins - 1.0).asin())
+            .collect()
+    }
+
     /// Rayleigh resolution of the virtual array at boresight, 2/N, rad (in sin φ).
     pub fn azimuth_resolution_rad(&self) -> f64 {
         2.0 / f64::from(self.virtual_antennas)
@@ -547,7 +560,8 @@ impl FrameCells {
     /// The slot of range `range_m` (positive, on the bins: its bin index, exactly).
     #[inline]
     fn slot(&self, range_m: f64) -> usize {
-        ((range_m * self.bins_per_m + 0.5) as usize).min(self.heads.len() - 1)
+        // Through u32: a cheaper saturating conversion than to usize.
+        ((range_m * self.bins_per_m + 0.5) as u32 as usize).min(self.heads.len() - 1)
     }
 
     /// Adds `point`, at angle coordinate `u`, to the frame's `points`: merged (with `merge`)
@@ -628,14 +642,7 @@ impl Awr1843 {
         let ray_dirs = fan.directions();
         let model = NoiseModel::new(&p);
         let azimuth_terms = ray_dirs.iter().map(|d| model.azimuth_terms(d.x)).collect();
-        let bins = f64::from(p.angle_fft_bins);
-        let grid_azimuths = if p.off_boresight_widening {
-            (0..=p.angle_fft_bins)
-                .map(|k| (2.0 * f64::from(k) / bins - 1.0).asin())
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let grid_azimuths = p.grid_azimuths();
         let reflectivity =
             Material::ALL.map(|m| 10f64.powf(m.props().radar_reflectivity_db / 10.0));
         let keyed = Keyed::new(seed, "radar");
@@ -846,7 +853,7 @@ impl Awr1843 {
             let u = u.unwrap_or_else(|| self.angle_coordinate(q.azimuth_rad));
             q.azimuth_rad = if widening {
                 let k = crate::round((u.clamp(-1.0, 1.0) + 1.0) * 0.5 * bins);
-                self.grid_azimuths[k as usize]
+                self.grid_azimuths[k as u32 as usize]
             } else {
                 let g = 2.0 / bins;
                 crate::round(u / g) * g
