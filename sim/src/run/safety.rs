@@ -36,6 +36,14 @@ pub fn occupied(
         .map(|q| q.coords.norm())
         .fold(0.0, f64::max)
         + half;
+    // The whole route's box: a return outside it, widened, is near no leg.
+    let (lo, hi) = route_local.iter().fold(
+        (
+            Point2::new(f64::INFINITY, f64::INFINITY),
+            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+        ),
+        |(lo, hi), q| (lo.inf(q), hi.sup(q)),
+    );
     points
         .iter()
         .filter(|p| {
@@ -44,30 +52,25 @@ pub fn occupied(
             }
             let (s, c) = p.azimuth_rad.sin_cos();
             let q = Point2::new(p.range_m * c, p.range_m * s);
-            route_local
-                .windows(2)
-                .any(|leg| near_leg(q, leg[0], leg[1], half))
+            in_box(q, lo, hi, half)
+                && route_local.windows(2).any(|leg| {
+                    in_box(q, leg[0].inf(&leg[1]), leg[0].sup(&leg[1]), half)
+                        && distance_to_segment(q, leg[0], leg[1]) <= half
+                })
         })
         .nth(CONFIRMING_RETURNS - 1)
         .is_some()
 }
 
-/// Margin of [`near_leg`]'s box, m (far above the rounding of the distance).
+/// Margin of [`in_box`], m (far above the rounding of a distance).
 const BOX_MARGIN_M: f64 = 1e-9;
 
-/// Whether `q` lies within `half` of the leg `a`–`b`, m: a point outside the leg's box
-/// widened by `half` (most returns) is farther, and its distance is not computed.
+/// Whether `q` lies in the box `lo`–`hi` widened by `half`, m: a point outside is farther
+/// than `half` from anything in the box (a leg, the route), and its distance is not computed.
 #[inline]
-fn near_leg(q: Point2<f64>, a: Point2<f64>, b: Point2<f64>, half: f64) -> bool {
+fn in_box(q: Point2<f64>, lo: Point2<f64>, hi: Point2<f64>, half: f64) -> bool {
     let reach = half + BOX_MARGIN_M;
-    if q.x < a.x.min(b.x) - reach
-        || q.x > a.x.max(b.x) + reach
-        || q.y < a.y.min(b.y) - reach
-        || q.y > a.y.max(b.y) + reach
-    {
-        return false;
-    }
-    distance_to_segment(q, a, b) <= half
+    q.x >= lo.x - reach && q.x <= hi.x + reach && q.y >= lo.y - reach && q.y <= hi.y + reach
 }
 
 #[cfg(test)]
@@ -89,19 +92,25 @@ mod tests {
         // Points on a grid about a slanted leg, at the box's edge and just inside the
         // distance: the box never refuses one the distance takes.
         let (a, b, half) = (Point2::new(0.3, -0.2), Point2::new(1.4, 0.5), 0.35);
-        let mut near = 0;
+        let (mut near, mut boxed) = (0, 0);
         for i in -40..=60 {
             for j in -40..=40 {
                 let q = Point2::new(0.03 * f64::from(i), 0.025 * f64::from(j));
                 let by_distance = distance_to_segment(q, a, b) <= half;
-                assert_eq!(near_leg(q, a, b, half), by_distance, "{q}");
+                let by_box = in_box(q, a.inf(&b), a.sup(&b), half);
+                assert!(by_box || !by_distance, "{q}");
                 near += usize::from(by_distance);
+                boxed += usize::from(by_box);
             }
         }
-        assert!(near > 300, "{near}");
-        // On the box's edge, exactly `half` from the leg's end: taken.
+        assert!(
+            near > 300 && boxed > near,
+            "{near} near, {boxed} in the box"
+        );
+        // On the box's edge, exactly `half` from the leg's end: in.
         let (o, ahead) = (Point2::new(0.0, 0.0), Point2::new(2.0, 0.0));
-        assert!(near_leg(Point2::new(-half, 0.0), o, ahead, half));
+        assert!(in_box(Point2::new(-half, 0.0), o, ahead, half));
+        assert_eq!(distance_to_segment(Point2::new(-half, 0.0), o, ahead), half);
     }
 
     #[test]
