@@ -232,27 +232,18 @@ pub(crate) fn ray_segment_from(
     t_num: f64,
     max_m: f64,
 ) -> Option<f64> {
-    let den = cross(d, e);
-    if den.abs() < 1e-12 {
+    // Off either end, division-free as in `ray_segment_within`, which tests the rest.
+    let (den, u_num) = (cross(d, e), cross(a, d));
+    if u_num * den < 0.0 || u_num.abs() > den.abs() * (1.0 + 1e-9) {
         return None;
     }
-    let u_num = cross(a, d);
-    // Division-free rejection from the signs and magnitudes of the numerators (behind the
-    // origin, off either end, beyond `max_m`), conservative by a relative 1e-9, so every
-    // candidate left gets exactly the quotients and tests below.
-    let bound = den.abs() * (1.0 + 1e-9);
-    if t_num * den <= 0.0 || u_num * den < 0.0 || u_num.abs() > bound || t_num.abs() > max_m * bound
-    {
-        return None;
-    }
-    let t = t_num / den;
-    let u = u_num / den;
-    (t > 1e-9 && t < max_m && (0.0..=1.0).contains(&u)).then_some(t)
+    let t = ray_segment_within(d, e, t_num, max_m)?;
+    (0.0..=1.0).contains(&(u_num / den)).then_some(t)
 }
 
 /// [`ray_segment_from`] for a ray that crosses the segment's line between its ends (a ray of
 /// a fan strictly inside the angular span the segment covers): the same result, without the
-/// test of where along the segment the ray crosses.
+/// tests of where along the segment the ray crosses.
 #[inline]
 pub(crate) fn ray_segment_within(
     d: Vector2<f64>,
@@ -264,7 +255,9 @@ pub(crate) fn ray_segment_within(
     if den.abs() < 1e-12 {
         return None;
     }
-    // The same division-free rejection and tests as `ray_segment_from`, less those on u.
+    // Division-free rejection from the signs and magnitudes of the numerators (behind the
+    // origin, beyond `max_m`), conservative by a relative 1e-9, so every candidate left gets
+    // exactly the quotient and tests below.
     let bound = den.abs() * (1.0 + 1e-9);
     if t_num * den <= 0.0 || t_num.abs() > max_m * bound {
         return None;
