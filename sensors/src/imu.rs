@@ -379,7 +379,12 @@ impl Vibration {
     #[inline]
     fn step(&mut self, t_us: u64, speed_mps: f64) -> [f64; 3] {
         let gain = if speed_mps > 0.0 {
-            speed_mps.powf(self.exponent)
+            // The default linear law without libm's pow (x¹ is x exactly in IEEE 754).
+            if self.exponent == 1.0 {
+                speed_mps
+            } else {
+                speed_mps.powf(self.exponent)
+            }
         } else {
             0.0
         };
