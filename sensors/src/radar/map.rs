@@ -121,6 +121,155 @@ impl FanCast {
 pub(crate) struct RadarMap {
     edges: Vec<Edge>,
     discs: Vec<Disc>,
+    /// The primitives by cell, for single rays.
+    grid: Grid,
+}
+
+/// Side of a [`Grid`] cell, m: a few primitives a cell in a furnished room (engineering
+/// estimate; the cells grow so that a map has at most [`GRID_MAX_CELLS`] a side).
+const GRID_CELL_M: f64 = 0.5;
+
+/// Most cells along a side of a [`Grid`].
+const GRID_MAX_CELLS: f64 = 256.0;
+
+/// Margin of the grid, m: a primitive is listed in every cell its box widened by this meets,
+/// and a walk ends only this far past the nearest hit (far above the rounding of the cells'
+/// boundaries and of the hits).
+const GRID_MARGIN_M: f64 = 1e-6;
+
+/// A uniform grid over the map's primitives (edges, then discs, numbered as in [`FanHit`]'s
+/// `surface`): each cell lists those whose box meets it, so that a single ray tests only the
+/// primitives of the cells it passes (Amanatides & Woo, "A fast voxel traversal algorithm
+/// for ray tracing", Eurographics 1987).
+#[derive(Clone, Debug)]
+struct Grid {
+    /// Corner of the first cell, m.
+    min: Point2<f64>,
+    cell_m: f64,
+    /// Cells along x and y.
+    nx: usize,
+    ny: usize,
+    /// Cell `i` lists `items[starts[i]..starts[i + 1]]`.
+    starts: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    /// The grid over primitives of boxes `boxes` (min, max corners, m).
+    fn new(boxes: &[(Point2<f64>, Point2<f64>)]) -> Self {
+        let margin = Vector2::new(GRID_MARGIN_M, GRID_MARGIN_M);
+        let (lo, hi) = boxes.iter().fold(
+            (
+                Point2::new(f64::INFINITY, f64::INFINITY),
+                Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+            ),
+            |(lo, hi), (a, b)| (lo.inf(a), hi.sup(b)),
+        );
+        if boxes.is_empty() {
+            return Self {
+                min: Point2::origin(),
+                cell_m: GRID_CELL_M,
+                nx: 0,
+                ny: 0,
+                starts: vec![0],
+                items: Vec::new(),
+            };
+        }
+        let (lo, hi) = (lo - margin, hi + margin);
+        let extent = hi - lo;
+        let cell_m = GRID_CELL_M.max(extent.x.max(extent.y) / GRID_MAX_CELLS);
+        let cells = |length: f64| (ceil(length / cell_m) as usize).max(1);
+        let (nx, ny) = (cells(extent.x), cells(extent.y));
+        let mut grid = Self {
+            min: lo,
+            cell_m,
+            nx,
+            ny,
+            starts: Vec::new(),
+            items: Vec::new(),
+        };
+        let mut lists = vec![Vec::new(); nx * ny];
+        for ((a, b), k) in boxes.iter().zip(0u32..) {
+            let ((x0, y0), (x1, y1)) = (grid.cell_of(a - margin), grid.cell_of(b + margin));
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    lists[y * nx + x].push(k);
+                }
+            }
+        }
+        grid.starts.push(0);
+        for list in lists {
+            grid.items.extend(list);
+            grid.starts.push(grid.items.len() as u32);
+        }
+        grid
+    }
+
+    /// The cell holding `p`, clamped into the grid.
+    #[inline]
+    fn cell_of(&self, p: Point2<f64>) -> (usize, usize) {
+        let at = |v: f64, n: usize| ((v / self.cell_m).max(0.0) as usize).min(n - 1);
+        (at(p.x - self.min.x, self.nx), at(p.y - self.min.y, self.ny))
+    }
+
+    /// Whether `p` lies in the grid.
+    fn contains(&self, p: Point2<f64>) -> bool {
+        let r = p - self.min;
+        (0.0..self.nx as f64 * self.cell_m).contains(&r.x)
+            && (0.0..self.ny as f64 * self.cell_m).contains(&r.y)
+    }
+
+    /// Walks the cells the unit ray `origin + t·dir` (origin in the grid) passes, in order,
+    /// offering each cell's primitives to `test`, which returns the nearest hit so far, m,
+    /// until a cell ends more than [`GRID_MARGIN_M`] beyond it or beyond `max_m`.
+    fn walk(
+        &self,
+        origin: Point2<f64>,
+        dir: Vector2<f64>,
+        max_m: f64,
+        mut test: impl FnMut(u32) -> f64,
+    ) {
+        let (mut x, mut y) = self.cell_of(origin);
+        // Per axis: the step, the distance to the next boundary and between boundaries.
+        let axis = |d: f64, o: f64, lo: f64, i: usize| {
+            if d > 0.0 {
+                (
+                    1,
+                    (lo + (i + 1) as f64 * self.cell_m - o) / d,
+                    self.cell_m / d,
+                )
+            } else if d < 0.0 {
+                (-1, (lo + i as f64 * self.cell_m - o) / d, -self.cell_m / d)
+            } else {
+                (0, f64::INFINITY, f64::INFINITY)
+            }
+        };
+        let (sx, mut tx, dx) = axis(dir.x, origin.x, self.min.x, x);
+        let (sy, mut ty, dy) = axis(dir.y, origin.y, self.min.y, y);
+        let mut nearest = f64::INFINITY;
+        loop {
+            let cell = y * self.nx + x;
+            for &k in &self.items[self.starts[cell] as usize..self.starts[cell + 1] as usize] {
+                nearest = test(k);
+            }
+            let exit = tx.min(ty);
+            if exit > max_m || exit > nearest + GRID_MARGIN_M {
+                return;
+            }
+            let step = |i: usize, s: isize, n: usize| i.checked_add_signed(s).filter(|&i| i < n);
+            if tx < ty {
+                let Some(i) = step(x, sx, self.nx) else {
+                    return;
+                };
+                (x, tx) = (i, tx + dx);
+            } else {
+                let Some(i) = step(y, sy, self.ny) else {
+                    return;
+                };
+                (y, ty) = (i, ty + dy);
+            }
+        }
+    }
 }
 
 /// `x` rounded up, for |x| < 2⁶³ (see [`floor`]).
@@ -291,7 +440,19 @@ impl RadarMap {
                 material: c.material,
             })
             .collect();
-        Self { edges, discs }
+        let boxes: Vec<(Point2<f64>, Point2<f64>)> = edges
+            .iter()
+            .map(|e| (e.a.inf(&e.b), e.a.sup(&e.b)))
+            .chain(discs.iter().map(|d| {
+                let r = Vector2::new(d.radius_m, d.radius_m);
+                (d.center - r, d.center + r)
+            }))
+            .collect();
+        Self {
+            grid: Grid::new(&boxes),
+            edges,
+            discs,
+        }
     }
 
     /// Casts the whole fan from `origin` at `heading_rad` into `hits` (one per ray, reset
@@ -390,43 +551,67 @@ impl RadarMap {
     /// The first surface along the unit ray `origin + t·dir`, `0 < t < max_m`, for an
     /// `origin` outside every closed outline (so back faces are skipped): the same hit,
     /// normal and material as [`crate::geometry::Geometry::ray_cast`] of the scene, with
-    /// the normal facing the origin.
+    /// the normal facing the origin. The primitives are those of the grid's cells along the
+    /// ray (all of them from an origin outside the grid); the nearest hit wins, a tie the
+    /// first primitive, as a scan over every primitive in order has it.
     pub(crate) fn ray_cast(
         &self,
         origin: Point2<f64>,
         dir: Vector2<f64>,
         max_m: f64,
     ) -> Option<FanHit> {
-        let mut best: Option<FanHit> = None;
-        let mut limit = max_m;
-        for (e, surface) in self.edges.iter().zip(0u32..) {
+        let mut best: Option<(f64, u32)> = None;
+        let mut test = |k: u32| {
+            // A hit as near as the best so far still counts (a tie goes to the first).
+            let limit = best.map_or(max_m, |(t, _)| t.next_up().min(max_m));
+            if let Some(t) = self.distance(k, origin, dir, limit)
+                && best.is_none_or(|b| (t, k) < b)
+            {
+                best = Some((t, k));
+            }
+            best.map_or(f64::INFINITY, |(t, _)| t)
+        };
+        if self.grid.contains(origin) {
+            self.grid.walk(origin, dir, max_m, test);
+        } else {
+            (0..(self.edges.len() + self.discs.len()) as u32).for_each(|k| {
+                test(k);
+            });
+        }
+        best.map(|(t, k)| self.hit(k, origin, dir, t))
+    }
+
+    /// The distance along the unit ray `origin + t·dir` to primitive `k` (edges, then
+    /// discs), if it meets its front with `t < max_m`.
+    #[inline]
+    fn distance(&self, k: u32, origin: Point2<f64>, dir: Vector2<f64>, max_m: f64) -> Option<f64> {
+        if let Some(e) = self.edges.get(k as usize) {
             let (ra, rb) = (e.a - origin, e.b - origin);
             if e.back_face(ra) {
-                continue;
+                return None;
             }
-            if let Some(t) = ray_segment(dir, ra, rb, limit) {
-                limit = t;
-                best = Some(FanHit {
-                    distance_m: t,
-                    normal: facing_normal(rb - ra, -ra),
-                    material: e.material,
-                    surface,
-                });
-            }
+            ray_segment(dir, ra, rb, max_m)
+        } else {
+            let d = &self.discs[k as usize - self.edges.len()];
+            ray_circle(dir, d.center - origin, d.radius_m, max_m)
         }
-        for (d, surface) in self.discs.iter().zip(self.edges.len() as u32..) {
-            let rc = d.center - origin;
-            if let Some(t) = ray_circle(dir, rc, d.radius_m, limit) {
-                limit = t;
-                best = Some(FanHit {
-                    distance_m: t,
-                    normal: (dir * t - rc) / d.radius_m,
-                    material: d.material,
-                    surface,
-                });
-            }
+    }
+
+    /// The hit at distance `t_m` on primitive `k` along the unit ray `origin + t·dir`.
+    fn hit(&self, k: u32, origin: Point2<f64>, dir: Vector2<f64>, t_m: f64) -> FanHit {
+        let (normal, material) = if let Some(e) = self.edges.get(k as usize) {
+            let (ra, rb) = (e.a - origin, e.b - origin);
+            (facing_normal(rb - ra, -ra), e.material)
+        } else {
+            let d = &self.discs[k as usize - self.edges.len()];
+            ((dir * t_m - (d.center - origin)) / d.radius_m, d.material)
+        };
+        FanHit {
+            distance_m: t_m,
+            normal,
+            material,
+            surface: k,
         }
-        best
     }
 }
 
@@ -522,6 +707,89 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn single_rays_through_the_grid_match_the_scene_s_ray_cast() {
+        // Second method: the generic cast over every primitive. Random rays from inside the
+        // room, from points on its surfaces (as the ghosts' bounces start), along the grid's
+        // lines and from outside the grid (every primitive tested), over a room with more
+        // primitives than one cell holds and a wall across many cells.
+        use rand::RngExt;
+        // Two walls across the room, in most cells, and posts on a lattice between: a walk
+        // that ended at the first cell with a hit would return a wall behind a post.
+        let mut s = scene();
+        for (a, b) in [((0.5, 5.5), (7.5, 0.7)), ((0.3, 0.4), (7.6, 5.2))] {
+            s.segments.push(Segment {
+                a: Point2::new(a.0, a.1),
+                b: Point2::new(b.0, b.1),
+                material: Material::Glass,
+            });
+        }
+        for i in 0..8 {
+            for j in 0..6 {
+                s.circles.push(Circle {
+                    center: Point2::new(0.45 + f64::from(i), 0.55 + f64::from(j)),
+                    radius_m: 0.08,
+                    material: Material::Metal,
+                });
+            }
+        }
+        let map = RadarMap::new(&s);
+        assert!(
+            map.grid.nx * map.grid.ny > 100,
+            "{} x {}",
+            map.grid.nx,
+            map.grid.ny
+        );
+        let mut rng = crate::rng::stream(9, "grid rays");
+        let (mut hits, mut outside) = (0, 0);
+        for k in 0..4000 {
+            let a: f64 = rng.random_range(-3.2..3.2);
+            let dir = Vector2::new(a.cos(), a.sin());
+            let origin = match k % 4 {
+                0 => Point2::new(rng.random_range(0.1..7.9), rng.random_range(0.1..5.9)),
+                // Just off a surface, as a ghost's bounce starts.
+                1 => {
+                    let o = Point2::new(rng.random_range(0.5..7.5), rng.random_range(0.5..5.5));
+                    let Some(h) = s.ray_cast(o, dir, 20.0) else {
+                        continue;
+                    };
+                    o + dir * h.distance_m + h.normal * 1e-6
+                }
+                // On a line between cells (x = 3.0 m from the grid's corner is one).
+                2 => Point2::new(
+                    map.grid.min.x + 6.0 * map.grid.cell_m,
+                    rng.random_range(0.1..5.9),
+                ),
+                _ => Point2::new(rng.random_range(-3.0..-1.0), rng.random_range(-1.0..7.0)),
+            };
+            let inside_block = (4.0..5.0).contains(&origin.x) && (2.0..2.6).contains(&origin.y);
+            let in_disc = s
+                .circles
+                .iter()
+                .any(|c| (origin - c.center).norm() <= c.radius_m);
+            if inside_block || in_disc {
+                continue;
+            }
+            outside += usize::from(!map.grid.contains(origin));
+            let max_m = rng.random_range(0.5..12.0);
+            let got = map.ray_cast(origin, dir, max_m);
+            match s.ray_cast(origin, dir, max_m) {
+                Some(r) => {
+                    let h = got.unwrap_or_else(|| panic!("{origin} {dir}: nothing, not {r:?}"));
+                    assert!((r.distance_m - h.distance_m).abs() < 1e-9, "{origin} {dir}");
+                    assert_eq!(r.material, h.material);
+                    assert!((r.normal - h.normal).norm() < 1e-9);
+                    hits += 1;
+                }
+                None => assert!(got.is_none(), "{origin} {dir}: {got:?}"),
+            }
+        }
+        assert!(
+            hits > 2500 && outside > 500,
+            "{hits} hits, {outside} from outside"
+        );
     }
 
     #[test]
