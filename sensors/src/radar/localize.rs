@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use super::map::{self, Fan, FanCast, RadarMap};
 use super::{
-    Awr1843Params, ImuHeading, MountPose, NoiseModel, RadarCloud, RadarFrame, RadarPoint, SENSOR,
-    unit_at,
+    Awr1843Params, AzimuthTerms, ImuHeading, MountPose, NoiseModel, RadarCloud, RadarFrame,
+    RadarPoint, SENSOR, unit_at,
 };
 use crate::error::{SensorError, positive, probability, require};
 use crate::geometry::Scene;
@@ -149,22 +149,72 @@ pub(super) struct PointNoise {
 }
 
 impl PointNoise {
-    /// The noise of a point the radar reports with linear SNR `snr` at an azimuth whose
-    /// cosine is `cos_azimuth`, from the part's documented model `model` (see
-    /// [`NoiseModel`]). The host cannot tell ghosts and clutter from surfaces: one model for
-    /// all. A missing (NaN) or non-positive SNR counts as the smallest positive one, so the
-    /// point keeps no weight in the match.
+    /// The noise of a point the radar reports with linear SNR `snr` at an azimuth where the
+    /// part's documented model `model` (see [`NoiseModel`]) has the azimuth terms `terms`
+    /// ([`NoiseModel::reported_azimuth_terms`] at the azimuth's cosine). The host cannot tell ghosts
+    /// and clutter from surfaces: one model for all. A missing (NaN) or non-positive SNR
+    /// counts as the smallest positive one, so the point keeps no weight in the match.
     #[inline]
-    pub(super) fn of(model: &NoiseModel, snr: f64, cos_azimuth: f64) -> Self {
+    pub(super) fn of(model: &NoiseModel, snr: f64, terms: AzimuthTerms) -> Self {
         let inv_sqrt_snr = 1.0 / snr.max(f64::MIN_POSITIVE).sqrt();
-        let azimuth_var_rad2 = model
-            .reported_azimuth_terms(cos_azimuth)
-            .var_rad2(inv_sqrt_snr);
+        let azimuth_var_rad2 = terms.var_rad2(inv_sqrt_snr);
         Self {
             range_var_m2: model.range_var_m2(model.range_sigma_m(inv_sqrt_snr)),
             azimuth_var_rad2,
-            weight_azimuth_var_rad2: azimuth_var_rad2 + model.merge_var_rad2(cos_azimuth),
+            weight_azimuth_var_rad2: azimuth_var_rad2 + terms.cell2,
         }
+    }
+}
+
+/// The azimuths of the part's angle-FFT grid with their unit vectors and azimuth noise terms,
+/// computed once: a reported azimuth on the grid (every one, from the part) takes them from
+/// here, the same values computing them gives; one off the grid has them computed.
+#[derive(Clone, Debug)]
+struct AzimuthGrid {
+    /// N_fft / 2: grid bins per unit of sin φ.
+    bins_per_sine: f64,
+    /// Per grid azimuth: itself, rad, its unit vector and its terms.
+    entries: Vec<(f64, Vector2<f64>, AzimuthTerms)>,
+}
+
+impl AzimuthGrid {
+    fn new(part: &Awr1843Params, model: &NoiseModel) -> Self {
+        let entries = part
+            .grid_azimuths()
+            .into_iter()
+            .map(|a| {
+                let u = unit_at(a);
+                (a, u, model.reported_azimuth_terms(u.x))
+            })
+            .collect();
+        Self {
+            bins_per_sine: 0.5 * f64::from(part.angle_fft_bins),
+            entries,
+        }
+    }
+
+    /// The unit vector of azimuth `a`, rad, and the azimuth terms there.
+    #[inline]
+    fn at(&self, model: &NoiseModel, a: f64) -> (Vector2<f64>, AzimuthTerms) {
+        self.on_grid(a).unwrap_or_else(|| {
+            let u = unit_at(a);
+            (u, model.reported_azimuth_terms(u.x))
+        })
+    }
+
+    /// The table's unit vector and terms of `a` if it is a grid azimuth.
+    #[inline]
+    fn on_grid(&self, a: f64) -> Option<(Vector2<f64>, AzimuthTerms)> {
+        // The grid bin from sin a to 7e-4 (a − a³/6 + a⁵/120, |a| ≤ 1.2: 0.02 of a bin of
+        // the default 64), then the exact test.
+        let x2 = a * a;
+        let sine = a * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
+        let k = (sine + 1.0) * self.bins_per_sine + 0.5;
+        if !(0.0..self.entries.len() as f64).contains(&k) {
+            return None;
+        }
+        let (grid, u, terms) = self.entries[k as u32 as usize];
+        (grid == a).then_some((u, terms))
     }
 }
 
@@ -301,11 +351,11 @@ impl SurfaceCache {
         (self.origin, self.heading_rad, self.valid) = (x, heading_rad, true);
     }
 
-    /// The line point `world`, whose azimuth σ is `azimuth_sigma_rad`, is paired with, as
-    /// (normal, signed distance m): that of the ray through it (seen from `origin`), or on
-    /// a disc the nearest of that ray's and its neighbours' tangent lines. `None`: outside
-    /// the fan, nothing there, a ray beside an edge, or one within [`PAIRING_SIGMAS`] σ of a
-    /// corner. There the point could lie on either surface, and pairing it with the one the
+    /// The line point `world` is paired with, as (normal, signed distance m): that of the
+    /// ray through it (seen from `origin`), or on a disc the nearest of that ray's and its
+    /// neighbours' tangent lines. `None`: outside the fan, nothing there, a ray beside an
+    /// edge, or one within `corner_clearance_rays` rays of a corner ([`PAIRING_SIGMAS`] σ of
+    /// the point's azimuth noise, see [`MatchPoint`]). There the point could lie on either surface, and pairing it with the one the
     /// estimate favours only reinforces the estimate's error: with one ray of margin, end-wall
     /// points a few σ of azimuth noise from a corner were paired with the side wall as the
     /// side walls left the fan, and gave fixes 0.3 m off across the room with σ 0.06 m.
@@ -313,7 +363,7 @@ impl SurfaceCache {
         &self,
         fan: &Fan,
         world: Vector2<f64>,
-        azimuth_sigma_rad: f64,
+        corner_clearance_rays: f64,
     ) -> Option<(Vector2<f64>, f64)> {
         // In the cast's sensor frame, where the bearing needs no wrapping.
         let rel = self
@@ -326,12 +376,9 @@ impl SurfaceCache {
         if !(0.0..fan.rays as f64).contains(&index) {
             return None;
         }
-        let j = index as usize;
+        let j = index as u32 as usize; // in [0, rays): through u32, a cheaper conversion
         let line = &self.lines[j];
-        if !line.interior
-            || f64::from(line.corner_clearance)
-                < PAIRING_SIGMAS * azimuth_sigma_rad * fan.rays_per_rad
-        {
+        if !line.interior || f64::from(line.corner_clearance) < corner_clearance_rays {
             return None;
         }
         let distance = |l: &SurfaceLine| (l.normal, l.normal.dot(&(world - l.point)));
@@ -346,6 +393,23 @@ impl SurfaceCache {
     }
 }
 
+/// A point offered to the map match, as every ICP iteration uses it.
+#[derive(Clone, Copy, Debug)]
+struct MatchPoint {
+    /// Its index in the cloud.
+    index: usize,
+    /// Unit direction of its ray, world frame.
+    radial: Vector2<f64>,
+    /// Its offset from the sensor, world frame, m.
+    offset: Vector2<f64>,
+    /// Range, m.
+    range_m: f64,
+    noise: PointNoise,
+    /// [`PAIRING_SIGMAS`] σ of its azimuth noise, in rays: the clearance from a corner the
+    /// surface under it needs (see [`SurfaceCache::pair`]).
+    corner_clearance_rays: f64,
+}
+
 /// The radar's localization: Doppler ego-velocity, ASA's nearest obstacle and the match of
 /// each point cloud against the map, for clouds from [`super::Awr1843::cloud`] or a real
 /// AWR1843.
@@ -356,6 +420,8 @@ pub struct RadarLocalizer {
     p: RadarProcessingParams,
     /// The part's measurement noise, for the points' weights.
     model: NoiseModel,
+    /// The part's azimuth grid, for the points' directions and weights.
+    grid: AzimuthGrid,
     /// Its random stream: RANSAC's draws keyed by the cloud's instant.
     keyed: Keyed,
     /// RANSAC's draws for the cloud being processed.
@@ -374,6 +440,8 @@ pub struct RadarLocalizer {
     point_noise: Vec<PointNoise>,
     /// (normal, residual m, variance m²) of every pair of the match's last iteration.
     pairs: Vec<(Vector2<f64>, f64, f64, usize)>,
+    /// The points offered to the match.
+    match_points: Vec<MatchPoint>,
     /// Indices of the points a nearest-return search runs over (reused).
     members: Vec<usize>,
     /// Prior: time, µs, position, velocity (world frame).
@@ -407,8 +475,10 @@ impl RadarLocalizer {
         )?;
         let fan = Fan::new(part.half_fov_deg.to_radians(), part.rays);
         let keyed = Keyed::new(seed, "radar-processing");
+        let model = NoiseModel::new(part);
         Ok(Self {
-            model: NoiseModel::new(part),
+            grid: AzimuthGrid::new(part, &model),
+            model,
             rng: keyed.draws(0, 0),
             keyed,
             map: RadarMap::new(map),
@@ -419,6 +489,7 @@ impl RadarLocalizer {
             inliers: Vec::new(),
             point_noise: Vec::new(),
             pairs: Vec::new(),
+            match_points: Vec::new(),
             members: Vec::new(),
             prior: (0, start_position_m.coords, Vector2::zeros()),
             frames_lost: 0,
@@ -441,7 +512,8 @@ impl RadarLocalizer {
     /// The noise the match gives `point` (see [`PointNoise::of`]).
     #[cfg(test)]
     pub(super) fn point_noise(&self, point: &RadarPoint) -> PointNoise {
-        PointNoise::of(&self.model, point.snr, unit_at(point.azimuth_rad).x)
+        let (_, terms) = self.grid.at(&self.model, point.azimuth_rad);
+        PointNoise::of(&self.model, point.snr, terms)
     }
 
     /// Indices (into the last processed cloud's points) of the points its map match paired
@@ -485,14 +557,13 @@ impl RadarLocalizer {
             core::mem::take(&mut self.inliers),
         );
         dirs.clear();
-        dirs.extend(points.iter().map(|p| unit_at(p.azimuth_rad)));
         self.point_noise.clear();
-        self.point_noise.extend(
-            points
-                .iter()
-                .zip(&dirs)
-                .map(|(p, d)| PointNoise::of(&self.model, p.snr, d.x)),
-        );
+        for p in &points {
+            let (u, terms) = self.grid.at(&self.model, p.azimuth_rad);
+            dirs.push(u);
+            self.point_noise
+                .push(PointNoise::of(&self.model, p.snr, terms));
+        }
         let mut v_sensor = None;
         let (velocity, velocity_cov) =
             if let Some((v, c)) = self.ego_velocity(&points, &dirs, &mut inliers) {
@@ -714,6 +785,30 @@ impl RadarLocalizer {
         let heading = heading.rad;
         let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
             .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
+        // What of each point offered stays the same from iteration to iteration.
+        self.match_points.clear();
+        self.match_points.extend(
+            points
+                .iter()
+                .zip(&self.point_noise)
+                .zip(dirs)
+                .zip(use_point)
+                .enumerate()
+                .filter(|(_, (_, u))| **u)
+                .map(|(index, (((p, noise), d), _))| {
+                    let radial = rot * d;
+                    MatchPoint {
+                        index,
+                        radial,
+                        offset: radial * p.range_m,
+                        range_m: p.range_m,
+                        noise: *noise,
+                        corner_clearance_rays: PAIRING_SIGMAS
+                            * noise.azimuth_var_rad2.sqrt()
+                            * self.fan.rays_per_rad,
+                    }
+                }),
+        );
         let mut x = prior;
         let mut result = None;
         for _ in 0..self.p.icp_iterations {
@@ -731,34 +826,26 @@ impl RadarLocalizer {
             let (mut info, mut grad, mut tilt) =
                 (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
             self.pairs.clear();
-            for (index, (((p, noise), d), _)) in points
-                .iter()
-                .zip(&self.point_noise)
-                .zip(dirs)
-                .zip(use_point)
-                .enumerate()
-                .filter(|(_, (_, u))| **u)
-            {
-                let radial = rot * d;
-                let offset = radial * p.range_m;
+            for m in &self.match_points {
                 let Some((n, e)) =
                     self.surfaces
-                        .pair(&self.fan, x + offset, noise.azimuth_var_rad2.sqrt())
+                        .pair(&self.fan, x + m.offset, m.corner_clearance_rays)
                 else {
                     continue;
                 };
                 if e.abs() > gate {
                     continue;
                 }
+                let (radial, range_m) = (m.radial, m.range_m);
                 let cross_n = n.x * radial.y - n.y * radial.x; // n · tangential direction
-                let var = n.dot(&radial).powi(2) * noise.range_var_m2
-                    + cross_n * cross_n * p.range_m * p.range_m * noise.weight_azimuth_var_rad2
+                let var = n.dot(&radial).powi(2) * m.noise.range_var_m2
+                    + cross_n * cross_n * range_m * range_m * m.noise.weight_azimuth_var_rad2
                     + map_var;
                 info += n * n.transpose() / var;
                 grad += n * (e / var);
                 // d e / d heading = n · (offset turned by 90°).
-                tilt += n * (n.dot(&Vector2::new(-offset.y, offset.x)) / var);
-                self.pairs.push((n, e, var, index));
+                tilt += n * (n.dot(&Vector2::new(-m.offset.y, m.offset.x)) / var);
+                self.pairs.push((n, e, var, m.index));
             }
             let cov = (info + prior_info).try_inverse()?;
             let step = -(cov * (grad + prior_info * (x - prior)));
@@ -784,5 +871,42 @@ impl RadarLocalizer {
             gate = (0.5 * gate).max(0.5 * self.p.icp_gate_m);
         }
         result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_azimuths_take_what_computing_them_gives() {
+        // Every grid azimuth, and azimuths beside them and off the field of view: the unit
+        // vector and terms of `AzimuthGrid::at` are those of `unit_at` and the model, bit for
+        // bit, from the table on the grid and computed off it.
+        let part = Awr1843Params::default();
+        let model = NoiseModel::new(&part);
+        let grid = AzimuthGrid::new(&part, &model);
+        assert_eq!(grid.entries.len(), 65);
+        let beside = |a: f64| [a, a + 1e-12, a - 0.004, a + 0.011];
+        let on_grid = part.grid_azimuths();
+        // The table serves every grid azimuth inside ±1.2 rad (the field of view and more).
+        let inside: Vec<&f64> = on_grid.iter().filter(|a| a.abs() <= 1.2).collect();
+        assert!(inside.len() > 50);
+        assert!(inside.iter().all(|&&a| grid.on_grid(a).is_some()));
+        let mut azimuths: Vec<f64> = on_grid.into_iter().flat_map(beside).collect();
+        azimuths.extend([-3.0, -1.5, 0.0, 1.3, 2.9, f64::NAN]);
+        for a in azimuths {
+            let (u, terms) = grid.at(&model, a);
+            let expected = unit_at(a);
+            assert_eq!(u.x.to_bits(), expected.x.to_bits(), "{a}");
+            assert_eq!(u.y.to_bits(), expected.y.to_bits(), "{a}");
+            assert_eq!(terms, model.reported_azimuth_terms(expected.x), "{a}");
+        }
+        // Without the grid nothing is tabulated.
+        let off = Awr1843Params {
+            angle_fft_bins: 0,
+            ..part
+        };
+        assert!(AzimuthGrid::new(&off, &model).entries.is_empty());
     }
 }
