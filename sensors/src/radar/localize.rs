@@ -438,8 +438,8 @@ pub struct RadarLocalizer {
     inliers: Vec<bool>,
     /// Every point's noise.
     point_noise: Vec<PointNoise>,
-    /// (normal, residual m, variance m²) of every pair of the match's last iteration.
-    pairs: Vec<(Vector2<f64>, f64, f64, usize)>,
+    /// The point of every pair of the match's last iteration.
+    pairs: Vec<usize>,
     /// The points offered to the match.
     match_points: Vec<MatchPoint>,
     /// Indices of the points a nearest-return search runs over (reused).
@@ -520,7 +520,7 @@ impl RadarLocalizer {
     /// with a surface of the map in its last iteration: the rest fell outside the gate
     /// (ghosts, objects the map lacks) or met no surface.
     pub fn paired(&self) -> impl Iterator<Item = usize> + '_ {
-        self.pairs.iter().map(|&(_, _, _, index)| index)
+        self.pairs.iter().copied()
     }
 
     /// Ego-velocity, map match and nearest distance for `cloud`, with the IMU's heading
@@ -822,9 +822,10 @@ impl RadarLocalizer {
                     heading,
                 );
             }
-            // Information, gradient and the residuals' sensitivity to the heading.
-            let (mut info, mut grad, mut tilt) =
-                (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros());
+            // Information, gradient, the residuals' sensitivity to the heading, and their
+            // weighted sum of squares Σ e²/var.
+            let (mut info, mut grad, mut tilt, mut sum_squares) =
+                (Matrix2::zeros(), Vector2::zeros(), Vector2::zeros(), 0.0);
             self.pairs.clear();
             for m in &self.match_points {
                 let Some((n, e)) =
@@ -843,20 +844,18 @@ impl RadarLocalizer {
                     + map_var;
                 info += n * n.transpose() / var;
                 grad += n * (e / var);
+                sum_squares += e * e / var;
                 // d e / d heading = n · (offset turned by 90°).
                 tilt += n * (n.dot(&Vector2::new(-m.offset.y, m.offset.x)) / var);
-                self.pairs.push((n, e, var, m.index));
+                self.pairs.push(m.index);
             }
             let cov = (info + prior_info).try_inverse()?;
             let step = -(cov * (grad + prior_info * (x - prior)));
             x += step;
             let m = self.pairs.len();
             result = (m >= min_pairs).then(|| {
-                let chi2: f64 = self
-                    .pairs
-                    .iter()
-                    .map(|(n, e, var, _)| (e + n.dot(&step)).powi(2) / var)
-                    .sum();
+                // Σ (e + n·step)²/var over the pairs, expanded: no second pass over them.
+                let chi2 = sum_squares + 2.0 * step.dot(&grad) + step.dot(&(info * step));
                 // Inflated by the normalized residual when the model is optimistic; the
                 // solution moves by −cov·tilt per radian of heading.
                 (
