@@ -197,6 +197,8 @@ pub struct DroppedFrame {
 pub struct RadarStream {
     /// The frames read whole, in stream order.
     pub frames: Vec<RadarFrame>,
+    /// Where each of [`RadarStream::frames`] starts (its magic word), byte offset in the input.
+    pub frame_offsets: Vec<usize>,
     /// Bytes of the frames read whole (with [`RadarStream::skipped_bytes`], the input's length).
     pub frame_bytes: usize,
     /// Bytes that belong to no frame read whole (garbage, lost frames, dropped packets).
@@ -217,6 +219,7 @@ pub fn read_stream(bytes: &[u8]) -> RadarStream {
         match read_packet(packet) {
             Ok(read) => {
                 out.frames.push(read.frame);
+                out.frame_offsets.push(start);
                 out.frame_bytes += read.len;
                 out.skipped_tlvs += read.skipped_tlvs;
                 pos = start + read.len;

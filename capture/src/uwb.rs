@@ -98,6 +98,8 @@ pub struct BadRecord {
 pub struct TlvLog {
     /// The records read whole, in log order.
     pub records: Vec<LocRecord>,
+    /// Where each of [`TlvLog::records`] starts (its framing), byte offset in the log.
+    pub record_offsets: Vec<usize>,
     /// Records whose framing was intact but whose response was broken; skipped.
     pub bad: Vec<BadRecord>,
     /// Bytes at the end that do not make a whole record (a truncated last record).
@@ -125,6 +127,7 @@ pub fn read_tlv_log(bytes: &[u8]) -> TlvLog {
             Ok((response, skipped)) => {
                 log.skipped_tlvs += skipped;
                 log.records.push(LocRecord { t_us, response });
+                log.record_offsets.push(offset);
             }
             Err(err) => log.bad.push(BadRecord {
                 offset,

@@ -163,6 +163,18 @@ fn radar_garbage_between_frames_is_skipped_and_counted() {
     assert_eq!(s.frames.len(), 5);
     assert_eq!(s.skipped_bytes, 6 + 3 + 100 + 6);
     assert!(s.dropped.is_empty());
+    // Where each frame starts: after the garbage and the frames before it.
+    let len = |i: usize| f[i].len();
+    assert_eq!(
+        s.frame_offsets,
+        [
+            6,
+            6 + len(0) + 3,
+            6 + len(0) + 3 + len(1),
+            6 + len(0) + 3 + len(1) + len(2) + 100,
+            6 + len(0) + 3 + len(1) + len(2) + 100 + len(3),
+        ]
+    );
 }
 
 #[test]
@@ -357,6 +369,9 @@ fn uwb_tlv_broken_responses_and_truncated_tail_are_counted() {
     let log = uwb::read_tlv_log(&stream);
     let times: Vec<u64> = log.records.iter().map(|r| r.t_us).collect();
     assert_eq!(times, [100_000, 400_000]);
+    // Each record read starts after the framing (10 bytes) and responses before it.
+    let fourth = 3 * 10 + good.len() + bad_len.len() + no_status.len();
+    assert_eq!(log.record_offsets, [0, fourth]);
     assert_eq!(log.bad.len(), 2);
     let second = 10 + good.len();
     assert_eq!(log.bad[0].offset, second);

@@ -84,18 +84,8 @@ fn cycles(file: &StreamFile<'_>) -> Result<(Vec<NativeCycle>, usize), LoadError>
         }
     } else {
         let log = uwb::read_tlv_log(&file.bytes);
-        // The records' offsets by their framing (time u64, length u16, the response).
-        let mut offsets = Vec::new();
-        let mut at = 0;
-        while let Some(len) = file.bytes.get(at + 8..at + uwb::RECORD_HEADER_LEN) {
-            offsets.push(at);
-            at += uwb::RECORD_HEADER_LEN + usize::from(u16::from_le_bytes([len[0], len[1]]));
-        }
-        let good = offsets
-            .into_iter()
-            .filter(|o| !log.bad.iter().any(|b| b.offset == *o));
         skipped += log.bad.len();
-        for (offset, r) in good.zip(log.records) {
+        for (&offset, r) in log.record_offsets.iter().zip(log.records) {
             if r.response.status != 0 {
                 skipped += 1;
                 continue;
@@ -237,11 +227,10 @@ pub(super) fn read_radar(
         .latency_ms
         .map_or(params.latency_us, |ms| (ms * 1e3).round() as TimeUs);
     let stream = radar::read_stream(&file.bytes);
-    let offsets = frame_offsets(&file.bytes, &stream);
     let mut skipped = stream.dropped.len();
     let mut counter = radar::CycleClock::default();
     let mut out: Vec<Recorded<RadarInput>> = Vec::with_capacity(stream.frames.len());
-    for (frame, &offset) in stream.frames.iter().zip(&offsets) {
+    for (frame, &offset) in stream.frames.iter().zip(&stream.frame_offsets) {
         let h = &frame.header;
         let since_zero_us = match clock {
             Clock::Cycles(hz) => {
@@ -302,22 +291,4 @@ enum Clock {
     Cycles(f64),
     /// Frame number n at (n − 1) × this period, ms.
     Period(f64),
-}
-
-/// The byte offsets of the frames `stream` read whole from `bytes`, in order: the magic words
-/// that start neither a dropped packet nor lie inside a frame read before.
-fn frame_offsets(bytes: &[u8], stream: &radar::RadarStream) -> Vec<usize> {
-    let mut out = Vec::with_capacity(stream.frames.len());
-    let mut end = 0;
-    for (pos, w) in bytes.windows(radar::MAGIC.len()).enumerate() {
-        if w != radar::MAGIC || pos < end || stream.dropped.iter().any(|d| d.offset == pos) {
-            continue;
-        }
-        out.push(pos);
-        let total = bytes
-            .get(pos + 12..pos + 16)
-            .map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
-        end = pos + total;
-    }
-    out
 }
