@@ -1018,8 +1018,8 @@ impl Source for ReplaySource<'_> {
     }
 }
 
-/// Replays `capture` through the fusion stage and metrics with the parts' default power
-/// model, feeding `observers`.
+/// Replays `capture` through the fusion stage and metrics with its scenario's parameters
+/// (the power model, the radar's processing and mount among them), feeding `observers`.
 pub fn replay(
     capture: &Capture,
     observers: &mut [&mut dyn Observer],
