@@ -101,6 +101,15 @@ fn line_chunks(text: &str, time: impl Fn(&str) -> Option<u64>) -> Vec<Timed> {
         .collect()
 }
 
+/// The bytes of `path`; `None` when there is no such file (that part is left out).
+fn read_if_there(path: &Path) -> Result<Option<Vec<u8>>, ServeError> {
+    match std::fs::read(path) {
+        Ok(b) => Ok(Some(b)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(ServeError::Input(format!("{}: {e}", path.display()))),
+    }
+}
+
 /// The parts whose files DIR holds.
 fn parts(dir: &Path) -> Result<Vec<Part>, ServeError> {
     let mut out = Vec::new();
@@ -110,10 +119,8 @@ fn parts(dir: &Path) -> Result<Vec<Part>, ServeError> {
         ("imu", "imu_raw.csv", "imu.tty"),
     ] {
         let path = dir.join(file);
-        let bytes = match std::fs::read(&path) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) => return Err(ServeError::Input(format!("{}: {e}", path.display()))),
+        let Some(bytes) = read_if_there(&path)? else {
+            continue;
         };
         let text = || {
             String::from_utf8(bytes.clone()).map_err(|e| {
@@ -156,10 +163,8 @@ const DWM_LOC_GET: u8 = 0x0C;
 /// time order (`None`: no TLV log).
 fn api_responses(dir: &Path) -> Result<Option<(PathBuf, Vec<Timed>)>, ServeError> {
     let path = dir.join("uwb.tlv");
-    let bytes = match std::fs::read(&path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(ServeError::Input(format!("{}: {e}", path.display()))),
+    let Some(bytes) = read_if_there(&path)? else {
+        return Ok(None);
     };
     let log = uwb::read_tlv_log(&bytes);
     if let Some(bad) = log.bad.first() {
