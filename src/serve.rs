@@ -155,8 +155,8 @@ fn parts(dir: &Path) -> Result<Vec<Part>, ServeError> {
     Ok(out)
 }
 
-/// TLV request type of `dwm_loc_get` (DWM1001 Firmware API Guide, §5.3.10: type 0x0C, no
-/// value).
+/// TLV request type of `dwm_loc_get` (DWM1001 Firmware API Guide, the `dwm_loc_get` entry of
+/// its TLV API: type 0x0C, no value).
 const DWM_LOC_GET: u8 = 0x0C;
 
 /// The UART API's `dwm_loc_get` responses of DIR's `uwb.tlv` with their host times, µs, in
