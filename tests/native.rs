@@ -337,19 +337,23 @@ fn a_native_capture_replays_to_the_runs_rmse_within_the_formats_quantization() {
     same_counts_and_energy(&run, &json(Path::new(&out)));
 }
 
+/// Writes the manifest `text` as `dir/name` and checks that `feel replay` of it exits 2 with
+/// every one of `expect` in its error.
+fn replay_fails(dir: &Path, name: &str, text: &str, expect: &[&str]) {
+    std::fs::write(dir.join(name), text).unwrap();
+    let out = common::feel(&["replay", &dir.join(name).display().to_string()]);
+    assert_eq!(out.status.code(), Some(2), "{name}");
+    let err = common::text(&out.stderr);
+    for e in expect {
+        assert!(err.contains(e), "{name}: `{e}` not in {err}");
+    }
+}
+
 #[test]
 fn bad_native_manifests_and_files_exit_2_naming_file_place_field_and_value() {
     let dir = native_run("native-bad").join("native");
     let manifest = read(&dir, "capture.ron");
-    let fails = |name: &str, text: String, expect: &[&str]| {
-        std::fs::write(dir.join(name), text).unwrap();
-        let out = common::feel(&["replay", &dir.join(name).display().to_string()]);
-        assert_eq!(out.status.code(), Some(2), "{name}");
-        let err = common::text(&out.stderr);
-        for e in expect {
-            assert!(err.contains(e), "{name}: `{e}` not in {err}");
-        }
-    };
+    let fails = |name: &str, text: String, expect: &[&str]| replay_fails(&dir, name, &text, expect);
     fails(
         "no-clock.ron",
         manifest.replace("cpu_clock_hz: 200000000.0, ", ""),
@@ -383,6 +387,67 @@ fn bad_native_manifests_and_files_exit_2_naming_file_place_field_and_value() {
             "`A001 at (6.700, 0.300) m`",
             "no anchor of the map",
         ],
+    );
+}
+
+#[test]
+fn a_dat_without_side_info_replays_with_the_declared_snr_as_one_with_that_snr_in_every_point() {
+    // Two ways to the same clouds: the run's .dat with every point's side info set to 20.0 dB,
+    // and the same .dat without side info (TLV 7 off) under `snr_db: 20.0`. The replays must
+    // agree to the last bit; without `snr_db` the bare file is refused, naming its frame.
+    let dir = native_run("native-snr").join("native");
+    let stream = radar::read_stream(&std::fs::read(dir.join("radar.dat")).unwrap());
+    assert!(stream.dropped.is_empty() && !stream.frames.is_empty());
+    let write = |name: &str, side: Option<radar::SideInfo>| {
+        let bytes: Vec<u8> = stream
+            .frames
+            .iter()
+            .flat_map(|f| {
+                let mut f = f.clone();
+                for p in &mut f.points {
+                    p.side = side;
+                }
+                radar::write_frame(&f)
+            })
+            .collect();
+        std::fs::write(dir.join(name), bytes).unwrap();
+    };
+    let even = radar::SideInfo {
+        snr_01db: 200,
+        noise_01db: 0,
+    };
+    write("even.dat", Some(even));
+    write("bare.dat", None);
+    let manifest = read(&dir, "capture.ron");
+    let replay = |name: &str, text: String| {
+        std::fs::write(dir.join(name), text).unwrap();
+        let out = dir.join(format!("{name}.json"));
+        ok(&[
+            "replay",
+            &dir.join(name).display().to_string(),
+            "--json",
+            &out.display().to_string(),
+        ]);
+        json(&out)
+    };
+    let with_side = replay("even.ron", manifest.replace("radar.dat", "even.dat"));
+    let declared = replay(
+        "declared.ron",
+        manifest.replace("file: \"radar.dat\",", "file: \"bare.dat\", snr_db: 20.0,"),
+    );
+    assert_eq!(rmse(&with_side), rmse(&declared));
+    assert_eq!(with_side["samples"], declared["samples"]);
+
+    let fails = |name: &str, text: String, expect: &[&str]| replay_fails(&dir, name, &text, expect);
+    fails(
+        "bare.ron",
+        manifest.replace("radar.dat", "bare.dat"),
+        &["bare.dat", "frame number 1", "no side info", "`snr_db`"],
+    );
+    fails(
+        "snr-on-uwb.ron",
+        manifest.replace("sigma_m: 0.05", "sigma_m: 0.05, snr_db: 20.0"),
+        &["field `uwb.snr_db`", "value 20"],
     );
 }
 

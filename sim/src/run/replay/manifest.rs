@@ -86,16 +86,22 @@ pub struct StreamSpec {
     /// number n is measured at `offset_s` + (n − 1) × the period.
     #[serde(default)]
     pub frame_period_ms: Option<f64>,
+    /// A radar `.dat` whose frames lack side info (TLV 7, off in the demo's guiMonitor): the
+    /// SNR given to their points, dB, so that the localization weighs them alike. Points with
+    /// side info keep their own.
+    #[serde(default)]
+    pub snr_db: Option<f64>,
 }
 
 impl StreamSpec {
     /// The native-format fields given, by name.
-    pub fn native_fields(&self) -> [(&'static str, Option<f64>); 4] {
+    pub fn native_fields(&self) -> [(&'static str, Option<f64>); 5] {
         [
             ("sigma_m", self.sigma_m),
             ("latency_ms", self.latency_ms),
             ("cpu_clock_hz", self.cpu_clock_hz),
             ("frame_period_ms", self.frame_period_ms),
+            ("snr_db", self.snr_db),
         ]
     }
 }

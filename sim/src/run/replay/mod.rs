@@ -221,7 +221,9 @@ impl<'a> StreamFile<'a> {
         }
         let allowed: &[&str] = match (field, format) {
             ("uwb", Format::Dwm1001Lec | Format::Dwm1001TlvLog) => &["sigma_m", "latency_ms"],
-            ("radar", Format::TiMmwaveUart) => &["latency_ms", "cpu_clock_hz", "frame_period_ms"],
+            ("radar", Format::TiMmwaveUart) => {
+                &["latency_ms", "cpu_clock_hz", "frame_period_ms", "snr_db"]
+            }
             _ => &[],
         };
         for (name, value) in spec.native_fields() {
@@ -235,7 +237,8 @@ impl<'a> StreamFile<'a> {
                             "not for a {} file as `{field}`: allowed there: {}",
                             format.name(),
                             if allowed.is_empty() {
-                                "none of `sigma_m`, `latency_ms`, `cpu_clock_hz`, `frame_period_ms`"
+                                "none of `sigma_m`, `latency_ms`, `cpu_clock_hz`, \
+                                 `frame_period_ms`, `snr_db`"
                                     .to_owned()
                             } else {
                                 allowed
@@ -247,15 +250,18 @@ impl<'a> StreamFile<'a> {
                         ),
                     ));
                 }
-                Some(v) if !(v.is_finite() && (v > 0.0 || (name == "latency_ms" && v == 0.0))) => {
+                Some(v)
+                    if !(v.is_finite()
+                        && (v > 0.0 || (name == "latency_ms" && v == 0.0) || name == "snr_db")) =>
+                {
                     return Err(invalid(
                         manifest,
                         format!("{field}.{name}"),
                         v,
-                        if name == "latency_ms" {
-                            "allowed: a finite number ≥ 0"
-                        } else {
-                            "allowed: a finite number > 0"
+                        match name {
+                            "latency_ms" => "allowed: a finite number ≥ 0",
+                            "snr_db" => "allowed: a finite number of dB",
+                            _ => "allowed: a finite number > 0",
                         },
                     ));
                 }

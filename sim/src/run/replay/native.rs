@@ -194,8 +194,8 @@ pub(super) fn read_uwb(
 }
 
 /// The radar stream from a `.dat`: each frame's cloud (range hypot(x, y), azimuth
-/// atan2(−x, y), SNR from the side info) measured when the manifest's clock says, arriving
-/// the latency later. Frames dropped by the reader are skipped.
+/// atan2(−x, y), SNR from the side info or else the manifest's `snr_db`) measured when the
+/// manifest's clock says, arriving the latency later. Frames dropped by the reader are skipped.
 pub(super) fn read_radar(
     file: &StreamFile<'_>,
     params: &Awr1843Params,
@@ -254,19 +254,26 @@ pub(super) fn read_radar(
         }
         let mut points = Vec::with_capacity(frame.points.len());
         for p in &frame.points {
-            let Some(side) = p.side else {
-                return Err(located(format!(
-                    "{}: no side info (TLV 7): the localization weighs points by their SNR; \
-                     turn side info on in the demo's guiMonitor",
-                    place()
-                )));
+            // log₁₀ of the linear SNR.
+            let snr_bels = match (p.side, spec.snr_db) {
+                (Some(side), _) => f64::from(side.snr_01db) / 100.0,
+                (None, Some(db)) => db / 10.0,
+                (None, None) => {
+                    return Err(located(format!(
+                        "{}: no side info (TLV 7), and the manifest's `{}` gives no SNR for \
+                         its points: the localization weighs points by their SNR. Turn side \
+                         info on in the demo's guiMonitor, or declare `snr_db`",
+                        place(),
+                        file.field
+                    )));
+                }
             };
             let (x, y) = (f64::from(p.x_m), f64::from(p.y_m));
             points.push(RadarPoint {
                 range_m: x.hypot(y),
                 azimuth_rad: (-x).atan2(y),
                 radial_mps: f64::from(p.radial_mps),
-                snr: 10f64.powf(f64::from(side.snr_01db) / 100.0),
+                snr: 10f64.powf(snr_bels),
                 ghost: false,
             });
         }
