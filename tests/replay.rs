@@ -59,7 +59,7 @@ fn run_and_replay(dir: &Path, scenario: &Path) -> Pair {
         "--json",
         &p("run.json"),
     ]);
-    ok(&[
+    let table = ok(&[
         "replay",
         &p("samples/capture.ron"),
         "--trace",
@@ -67,6 +67,16 @@ fn run_and_replay(dir: &Path, scenario: &Path) -> Pair {
         "--json",
         &p("replay.json"),
     ]);
+    // A recording has no track, speed or collisions to report: the header says what was
+    // replayed and for how long.
+    let header = table.lines().take(2).collect::<Vec<_>>().join("\n");
+    assert!(
+        header.starts_with("replay ")
+            && header.contains("s of capture in")
+            && !header.contains("km/h")
+            && !header.contains("collision"),
+        "{header}"
+    );
     Pair {
         run: json(&dir.join("run.json")),
         replay: json(&dir.join("replay.json")),

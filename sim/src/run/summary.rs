@@ -114,7 +114,7 @@ pub struct LatencySummary {
 }
 
 impl RunSummary {
-    /// A readable table of the run, for the terminal.
+    /// A readable table of the run, for the terminal: what ran, then [`RunSummary::results`].
     pub fn table(&self) -> String {
         use std::fmt::Write as _;
         let mut out = String::new();
@@ -136,6 +136,14 @@ impl RunSummary {
             },
             self.collisions
         );
+        out + &self.results()
+    }
+
+    /// The results part of [`RunSummary::table`]: faults, safety stops, the estimators'
+    /// errors, energy, samples and latency.
+    pub fn results(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
         if !self.faults.is_empty() {
             let _ = writeln!(out, "faults: {}", self.faults.join("; "));
         }

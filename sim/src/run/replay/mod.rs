@@ -113,10 +113,17 @@ pub struct ReplayReport {
 }
 
 impl ReplayOutcome {
-    /// The summary table, then a line per stream and what the replay could not score.
+    /// What was replayed, the summary's results, then a line per stream and what the replay
+    /// could not score. (A run's header would speak of a track, a speed and collisions, which
+    /// a recording does not have.)
     pub fn table(&self) -> String {
         use std::fmt::Write as _;
-        let mut out = self.summary.table();
+        let s = &self.summary;
+        let mut out = format!(
+            "replay {}  (map {}, seed {})\nreplayed {:.2} s of capture in {:.3} s ({:.0}x real time)\n",
+            s.scenario, s.world, s.seed, s.sim_time_s, s.wall_time_s, s.realtime_factor
+        );
+        out += &s.results();
         for s in &self.replay.streams {
             let _ = writeln!(
                 out,
