@@ -628,24 +628,6 @@ fn calibrate_uwb_writes_the_parameter_file_and_bad_input_exits_2() {
     let log = dir.join("a.lec");
     std::fs::write(&log, lines).unwrap();
     let params = dir.join("uwb.ron");
-    let out = feel(&[
-        "calibrate",
-        "uwb",
-        log.to_str().unwrap(),
-        "--tag",
-        "0,0,0",
-        "--out",
-        params.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let stdout = text(&out.stdout);
-    assert!(stdout.contains("1A01 bias at 5.00 m"), "{stdout}");
-    let file = std::fs::read_to_string(&params).unwrap();
-    assert!(file.contains("    uwb: (\n"), "{file}");
-    assert!(file.contains("sigma_los_m: 0.016"), "{file}");
-    // Into a file that is not a parameter file: exit 2, the file as it was.
-    let other = dir.join("notes.ron");
-    std::fs::write(&other, "[1, 2]\n").unwrap();
     let calibrate_into = |into: &Path| {
         feel(&[
             "calibrate",
@@ -657,6 +639,16 @@ fn calibrate_uwb_writes_the_parameter_file_and_bad_input_exits_2() {
             into.to_str().unwrap(),
         ])
     };
+    let out = calibrate_into(&params);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("1A01 bias at 5.00 m"), "{stdout}");
+    let file = std::fs::read_to_string(&params).unwrap();
+    assert!(file.contains("    uwb: (\n"), "{file}");
+    assert!(file.contains("sigma_los_m: 0.016"), "{file}");
+    // Into a file that is not a parameter file: exit 2, the file as it was.
+    let other = dir.join("notes.ron");
+    std::fs::write(&other, "[1, 2]\n").unwrap();
     let out = calibrate_into(&other);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("notes.ron: not a parameter file"));
