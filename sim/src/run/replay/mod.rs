@@ -311,6 +311,13 @@ impl<'a> StreamFile<'a> {
         }
     }
 
+    /// The stream's latency, µs: the manifest's `latency_ms`, else the part's `default_us`.
+    fn latency_us(&self, default_us: TimeUs) -> TimeUs {
+        self.spec
+            .latency_ms
+            .map_or(default_us, |ms| (ms * 1e3).round() as TimeUs)
+    }
+
     /// `t_us` on the capture's clock (`None`: before its time 0).
     fn shift(&self, t_us: u64) -> Option<TimeUs> {
         TimeUs::try_from(t_us as i64 + self.offset_us).ok()

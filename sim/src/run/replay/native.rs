@@ -6,7 +6,6 @@ use feel_capture::ParseError;
 use feel_capture::inspect::Format;
 use feel_capture::radar;
 use feel_capture::uwb::{self, PositionMm};
-use feel_fusion::TimeUs;
 use feel_sensors::radar::{Awr1843Params, RadarCloud, RadarPoint};
 use feel_sensors::uwb::{AnchorRange, Dwm1001, Dwm1001Params, UwbMeasurement};
 use nalgebra::Point2;
@@ -118,10 +117,7 @@ pub(super) fn read_uwb(
         sigma_los_m: file.spec.sigma_m.unwrap_or(params.sigma_los_m),
         ..*params
     };
-    let latency_us = file
-        .spec
-        .latency_ms
-        .map_or(params.latency_us, |ms| (ms * 1e3).round() as TimeUs);
+    let latency_us = file.latency_us(params.latency_us);
     let mut engine = Dwm1001::new(params, anchors, 0, 0).map_err(|e| {
         invalid(
             file.manifest,
@@ -223,9 +219,7 @@ pub(super) fn read_radar(
             ));
         }
     };
-    let latency_us = spec
-        .latency_ms
-        .map_or(params.latency_us, |ms| (ms * 1e3).round() as TimeUs);
+    let latency_us = file.latency_us(params.latency_us);
     let stream = radar::read_stream(&file.bytes);
     let mut skipped = stream.dropped.len();
     let mut counter = radar::CycleClock::default();
