@@ -132,6 +132,14 @@ const GRID_CELL_M: f64 = 0.5;
 /// Most cells along a side of a [`Grid`].
 const GRID_MAX_CELLS: f64 = 256.0;
 
+/// Most primitives a map may have for single rays to test every one instead of walking the
+/// [`Grid`]. A scan costs about 35 instructions a primitive over some 220; a walk about 1000
+/// whatever the map, its cells repeating the long walls (callgrind per ghost bounce, 0.5 m
+/// cells: the corridor's 5 primitives 400 against 1070, the warehouse aisle's 12 590
+/// against 1100, E1's 17 700 against 1020, E2's 42 1480 against 935). They break even
+/// near 22.
+const SCAN_MAX_PRIMITIVES: usize = 22;
+
 /// Margin of the grid, m: a primitive is listed in every cell its box widened by this meets,
 /// and a walk ends only this far past the nearest hit (far above the rounding of the cells'
 /// boundaries and of the hits).
@@ -552,7 +560,8 @@ impl RadarMap {
     /// `origin` outside every closed outline (so back faces are skipped): the same hit,
     /// normal and material as [`crate::geometry::Geometry::ray_cast`] of the scene, with
     /// the normal facing the origin. The primitives are those of the grid's cells along the
-    /// ray (all of them from an origin outside the grid); the nearest hit wins, a tie the
+    /// ray (all of them from an origin outside the grid, and in a map of at most
+    /// [`SCAN_MAX_PRIMITIVES`]); the nearest hit wins, a tie the
     /// first primitive, as a scan over every primitive in order has it.
     pub(crate) fn ray_cast(
         &self,
@@ -561,24 +570,41 @@ impl RadarMap {
         max_m: f64,
     ) -> Option<FanHit> {
         let mut best: Option<(f64, u32)> = None;
-        let mut test = |k: u32| {
-            // A hit as near as the best so far still counts (a tie goes to the first).
-            let limit = best.map_or(max_m, |(t, _)| t.next_up().min(max_m));
-            if let Some(t) = self.distance(k, origin, dir, limit)
-                && best.is_none_or(|b| (t, k) < b)
-            {
-                best = Some((t, k));
-            }
-            best.map_or(f64::INFINITY, |(t, _)| t)
-        };
-        if self.grid.contains(origin) {
-            self.grid.walk(origin, dir, max_m, test);
-        } else {
-            (0..(self.edges.len() + self.discs.len()) as u32).for_each(|k| {
-                test(k);
+        let primitives = self.edges.len() + self.discs.len();
+        if primitives > SCAN_MAX_PRIMITIVES && self.grid.contains(origin) {
+            self.grid.walk(origin, dir, max_m, |k| {
+                self.offer(k, origin, dir, max_m, &mut best)
             });
+        } else {
+            for k in 0..primitives as u32 {
+                self.offer(k, origin, dir, max_m, &mut best);
+            }
         }
         best.map(|(t, k)| self.hit(k, origin, dir, t))
+    }
+
+    /// Tests primitive `k` against the ray for [`RadarMap::ray_cast`], keeping the nearest
+    /// hit in `best` as (distance m, primitive); returns the nearest distance so far. A hit as
+    /// near as the best so far still counts, and a tie goes to the first primitive.
+    // Called from the walk and from the scan: with plain `#[inline]` it stays out of line
+    // in one of them, and E1's run loop takes 218.7 M instructions against 216.4 M.
+    #[allow(clippy::inline_always)]
+    #[inline(always)]
+    fn offer(
+        &self,
+        k: u32,
+        origin: Point2<f64>,
+        dir: Vector2<f64>,
+        max_m: f64,
+        best: &mut Option<(f64, u32)>,
+    ) -> f64 {
+        let limit = best.map_or(max_m, |(t, _)| t.next_up().min(max_m));
+        if let Some(t) = self.distance(k, origin, dir, limit)
+            && best.is_none_or(|b| (t, k) < b)
+        {
+            *best = Some((t, k));
+        }
+        best.map_or(f64::INFINITY, |(t, _)| t)
     }
 
     /// The distance along the unit ray `origin + t·dir` to primitive `k` (edges, then
@@ -736,6 +762,8 @@ mod tests {
             }
         }
         let map = RadarMap::new(&s);
+        // Enough primitives that rays from inside walk the grid rather than scan.
+        assert!(map.edges.len() + map.discs.len() > SCAN_MAX_PRIMITIVES);
         assert!(
             map.grid.nx * map.grid.ny > 100,
             "{} x {}",
