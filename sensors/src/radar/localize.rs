@@ -67,6 +67,15 @@ pub struct RadarProcessingParams {
     pub min_match_fraction: f64,
     /// Velocity variance when the Doppler fit fails, (m/s)².
     pub unknown_velocity_var_m2ps2: f64,
+    /// Solution remapping (Zhang, Kaess & Singh, "On degeneracy of optimization-based state
+    /// estimation problems", ICRA 2016), m: an ICP step leaves alone each direction that the
+    /// pairs pin down less well than this σ (information below 1/σ²), so the estimate keeps
+    /// its prior's value there. `None` (the default): every direction moves. Measured
+    /// (docs/as-built.md): `Some(0.0125)` keeps the busy office's match in 15 of 16 seeds
+    /// against 9, but in the corridor, whose side walls give the position across only
+    /// through the points' azimuths (about 2000 m⁻² a frame), it leaves that to the prior
+    /// (IMU-radar 2 → 19 cm): for rooms with people in view, not for corridors.
+    pub remap_sigma_m: Option<f64>,
 }
 
 impl Default for RadarProcessingParams {
@@ -83,6 +92,7 @@ impl Default for RadarProcessingParams {
             min_match_points: 4,
             min_match_fraction: 0.3,
             unknown_velocity_var_m2ps2: 100.0,
+            remap_sigma_m: None,
         }
     }
 }
@@ -102,6 +112,9 @@ impl RadarProcessingParams {
             ),
         ] {
             positive(SENSOR, field, value)?;
+        }
+        if let Some(sigma) = self.remap_sigma_m {
+            positive(SENSOR, "remap_sigma_m", sigma)?;
         }
         probability(SENSOR, "min_match_fraction", self.min_match_fraction)?;
         require(
@@ -776,6 +789,7 @@ impl RadarLocalizer {
         use_point: &[bool],
     ) -> Option<(Vector2<f64>, Matrix2<f64>, Vector2<f64>)> {
         let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
+        let remap_min_info = self.p.remap_sigma_m.map(|sigma| sigma.powi(-2));
         let offered = use_point.iter().filter(|u| **u).count();
         let min_pairs = self
             .p
@@ -850,7 +864,10 @@ impl RadarLocalizer {
                 self.pairs.push(m.index);
             }
             let cov = (info + prior_info).try_inverse()?;
-            let step = -(cov * (grad + prior_info * (x - prior)));
+            let mut step = -(cov * (grad + prior_info * (x - prior)));
+            if let Some(min_info) = remap_min_info {
+                step = remapped(step, &info, min_info);
+            }
             x += step;
             let m = self.pairs.len();
             result = (m >= min_pairs).then(|| {
@@ -873,9 +890,45 @@ impl RadarLocalizer {
     }
 }
 
+/// `step` without its components along the eigenvectors of the information `info` whose
+/// eigenvalue is below `min_info` (Zhang et al. 2016's solution remapping).
+fn remapped(step: Vector2<f64>, info: &Matrix2<f64>, min_info: f64) -> Vector2<f64> {
+    let eigen = nalgebra::SymmetricEigen::new(*info);
+    eigen
+        .eigenvalues
+        .iter()
+        .zip(eigen.eigenvectors.column_iter())
+        .filter(|(value, _)| **value < min_info)
+        .fold(step, |step, (_, v)| step - v * v.dot(&step))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn remapping_takes_out_the_weak_eigendirection() {
+        // Information 100 m⁻² along 30° and 10⁴ across it: at a threshold of 1000 the step
+        // loses its component along v = (cos 30°, sin 30°), s − v (v·s); below both
+        // eigenvalues it is kept as it is, above both it is gone.
+        let v = Vector2::new(30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let w = Vector2::new(-v.y, v.x);
+        let info = v * v.transpose() * 100.0 + w * w.transpose() * 1e4;
+        let step = Vector2::new(0.3, -0.2);
+        let expected = step - v * v.dot(&step);
+        assert!((remapped(step, &info, 1000.0) - expected).norm() < 1e-12);
+        assert_eq!(remapped(step, &info, 50.0), step);
+        assert!(remapped(step, &info, 2e4).norm() < 1e-12);
+        // A σ of zero or less would call every direction weak: refused, naming the field.
+        for sigma in [0.0, -0.01, f64::NAN] {
+            let q = RadarProcessingParams {
+                remap_sigma_m: Some(sigma),
+                ..RadarProcessingParams::default()
+            };
+            let error = q.validate().unwrap_err().to_string();
+            assert!(error.contains("`remap_sigma_m`"), "{error}");
+        }
+    }
 
     #[test]
     fn grid_azimuths_take_what_computing_them_gives() {

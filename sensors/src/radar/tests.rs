@@ -389,17 +389,24 @@ fn map_match_is_better_in_clutter_than_in_an_empty_room() {
     assert!(clutter < 0.1);
 }
 
+/// A concrete corridor 2.4 m wide along y = 1.2, 200 m long, closed by an end wall at
+/// x = `end_m` if given.
+fn corridor(end_m: Option<f64>) -> Scene {
+    let c = Material::Concrete;
+    let mut segments = vec![
+        wall((-100.0, 0.0), (100.0, 0.0), c),
+        wall((-100.0, 2.4), (100.0, 2.4), c),
+    ];
+    segments.extend(end_m.map(|x| wall((x, 0.0), (x, 2.4), c)));
+    Scene {
+        segments,
+        ..Scene::default()
+    }
+}
+
 #[test]
 fn corridor_axis_is_degenerate() {
-    let c = Material::Concrete;
-    let corridor = Scene {
-        segments: vec![
-            wall((-100.0, 0.0), (100.0, 0.0), c),
-            wall((-100.0, 2.4), (100.0, 2.4), c),
-        ],
-        ..Scene::default()
-    };
-    let (cross_rmse, cov) = drive_rmse(&corridor, (0.0, 1.2), 0.0, 260, 4);
+    let (cross_rmse, cov) = drive_rmse(&corridor(None), (0.0, 1.2), 0.0, 260, 4);
     let cov = cov.unwrap();
     eprintln!("corridor covariance {cov}");
     assert!(cov[(0, 0)] > 100.0 * cov[(1, 1)], "{cov}");
@@ -729,6 +736,39 @@ fn localizer_fixes_a_hand_made_cloud() {
         assert_eq!(fix.t_meas_us, truth.t_us);
         assert_eq!(fix.t_us, truth.t_us + part.latency_us);
     }
+}
+
+#[test]
+fn remapping_leaves_a_weakly_constrained_direction_at_the_prior() {
+    // A corridor 2.4 m wide closed by an end wall 8 m ahead, the perfect cloud of
+    // `exact_cloud`, one frame from a prior 0.2 m short and 0.1 m to the side. The end wall's
+    // points measure the axis through their ranges, about 4900 m⁻² of information; the side
+    // walls' measure across only through their azimuths (the angle cells' width), about
+    // 2100 m⁻². Plain, both are measured. Remapping at σ 5 cm (400 m⁻²) finds no weak
+    // direction and changes nothing, bit for bit; at 2 cm (2500 m⁻²) across is weak: the fix
+    // keeps the prior's y and measures x.
+    let scene = corridor(Some(8.0));
+    let truth = moving(0.0, 1.2, 0.0, 0.0, 0);
+    let prior = Point2::new(-0.2, 1.3);
+    let fix = |remap_sigma_m: Option<f64>| {
+        let q = RadarProcessingParams {
+            remap_sigma_m,
+            ..RadarProcessingParams::default()
+        };
+        let mut localizer =
+            RadarLocalizer::new(&Awr1843Params::default(), q, &scene, prior, 1).unwrap();
+        let frame = localizer.process(exact_cloud(&scene, &truth), ImuHeading::exact(0.0));
+        frame.fix.unwrap().position_m
+    };
+    let plain = fix(None);
+    assert!((plain - truth.position_m.coords).norm() < 0.003, "{plain}");
+    assert_eq!(fix(Some(0.05)), plain);
+    let remapped = fix(Some(0.02));
+    assert!((remapped.y - prior.y).abs() < 1e-3, "{remapped}");
+    assert!(
+        (remapped.x - truth.position_m.x).abs() < 0.003,
+        "{remapped}"
+    );
 }
 
 #[test]
