@@ -233,46 +233,45 @@ impl<'a> StreamFile<'a> {
             }
             _ => &[],
         };
+        let quoted = |names: &mut dyn Iterator<Item = &str>| {
+            names
+                .map(|a| format!("`{a}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         for (name, value) in spec.native_fields() {
-            match value {
-                Some(v) if !allowed.contains(&name) => {
-                    return Err(invalid(
-                        manifest,
-                        format!("{field}.{name}"),
-                        v,
-                        format!(
-                            "not for a {} file as `{field}`: allowed there: {}",
-                            format.name(),
-                            if allowed.is_empty() {
-                                "none of `sigma_m`, `latency_ms`, `cpu_clock_hz`, \
-                                 `frame_period_ms`, `snr_db`"
-                                    .to_owned()
-                            } else {
-                                allowed
-                                    .iter()
-                                    .map(|a| format!("`{a}`"))
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            }
-                        ),
-                    ));
-                }
-                Some(v)
-                    if !(v.is_finite()
-                        && (v > 0.0 || (name == "latency_ms" && v == 0.0) || name == "snr_db")) =>
-                {
-                    return Err(invalid(
-                        manifest,
-                        format!("{field}.{name}"),
-                        v,
-                        match name {
-                            "latency_ms" => "allowed: a finite number ≥ 0",
-                            "snr_db" => "allowed: a finite number of dB",
-                            _ => "allowed: a finite number > 0",
-                        },
-                    ));
-                }
-                _ => {}
+            let Some(v) = value else { continue };
+            if !allowed.contains(&name) {
+                return Err(invalid(
+                    manifest,
+                    format!("{field}.{name}"),
+                    v,
+                    format!(
+                        "not for a {} file as `{field}`: allowed there: {}",
+                        format.name(),
+                        if allowed.is_empty() {
+                            format!(
+                                "none of {}",
+                                quoted(&mut spec.native_fields().iter().map(|(n, _)| *n))
+                            )
+                        } else {
+                            quoted(&mut allowed.iter().copied())
+                        }
+                    ),
+                ));
+            }
+            let (in_range, allowed_values) = match name {
+                "latency_ms" => (v >= 0.0, "allowed: a finite number ≥ 0"),
+                "snr_db" => (true, "allowed: a finite number of dB"),
+                _ => (v > 0.0, "allowed: a finite number > 0"),
+            };
+            if !(v.is_finite() && in_range) {
+                return Err(invalid(
+                    manifest,
+                    format!("{field}.{name}"),
+                    v,
+                    allowed_values,
+                ));
             }
         }
         Ok(Self {
