@@ -49,9 +49,19 @@ pub struct RadarProcessingParams {
     /// ICP gate on a point's distance from its surface in the first iteration, m (halved
     /// from the second on): farther points are ghosts or objects the map lacks.
     pub icp_gate_m: f64,
-    /// Widest first-iteration gate, m: after each frame without a fix the gate doubles, up
-    /// to this, so a match that lost track can find the map again.
+    /// Widest first-iteration gate, m: once frames have gone without a fix for longer
+    /// than `occlusion_hold_s`, the gate doubles for each of them, up to this, so a match
+    /// that lost track can find the map again.
     pub recovery_gate_m: f64,
+    /// How long frames may go without a fix before the gate widens, s: a shorter outage is
+    /// taken for people hiding part of the view, and the gate stays at `icp_gate_m`. 0.5 s
+    /// is the longest a passer-by hides a line of sight: a body 0.5 m across (the movers'
+    /// people) at walking speeds of 1–1.5 m/s (Knoblauch, Pietrucha & Nitzburg, "Field
+    /// studies of pedestrian walking speed", TRR 1538, 1996). `None`: the gate widens from the first frame without a
+    /// fix, which at 130 Hz makes it 2 m after 15 ms; in the busy office as planned, where
+    /// people hide most of the room for a frame or two, a match so widened jumped to an
+    /// alignment 1.9 m off in 7 of 16 seeds (docs/as-built.md).
+    pub occlusion_hold_s: Option<f64>,
     /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
     /// match returns the prior with this σ along directions the map does not constrain.
     pub prior_sigma_m: f64,
@@ -71,10 +81,10 @@ pub struct RadarProcessingParams {
     /// estimation problems", ICRA 2016), m: an ICP step leaves alone each direction that the
     /// pairs pin down less well than this σ (information below 1/σ²), so the estimate keeps
     /// its prior's value there. `None` (the default): every direction moves. Measured
-    /// (docs/as-built.md): `Some(0.0125)` keeps the busy office's match in 15 of 16 seeds
-    /// against 9, but in the corridor, whose side walls give the position across only
-    /// through the points' azimuths (about 2000 m⁻² a frame), it leaves that to the prior
-    /// (IMU-radar 2 → 19 cm): for rooms with people in view, not for corridors.
+    /// (docs/as-built.md): `Some(0.0125)` keeps the busy office's match as built in 12 of 16
+    /// seeds against 11, but in the corridor, whose side walls give the position across
+    /// only through the points' azimuths (about 2000 m⁻² a frame), it leaves that to the
+    /// prior (IMU-radar 2 → 19 cm): for rooms with people in view, not for corridors.
     pub remap_sigma_m: Option<f64>,
 }
 
@@ -87,6 +97,7 @@ impl Default for RadarProcessingParams {
             icp_iterations: 6,
             icp_gate_m: 0.5,
             recovery_gate_m: 2.0,
+            occlusion_hold_s: Some(0.5),
             prior_sigma_m: 1.0,
             map_sigma_m: 0.02,
             min_match_points: 4,
@@ -113,8 +124,13 @@ impl RadarProcessingParams {
         ] {
             positive(SENSOR, field, value)?;
         }
-        if let Some(sigma) = self.remap_sigma_m {
-            positive(SENSOR, "remap_sigma_m", sigma)?;
+        for (field, value) in [
+            ("remap_sigma_m", self.remap_sigma_m),
+            ("occlusion_hold_s", self.occlusion_hold_s),
+        ] {
+            if let Some(value) = value {
+                positive(SENSOR, field, value)?;
+            }
         }
         probability(SENSOR, "min_match_fraction", self.min_match_fraction)?;
         require(
@@ -459,8 +475,10 @@ pub struct RadarLocalizer {
     members: Vec<usize>,
     /// Prior: time, µs, position, velocity (world frame).
     prior: (u64, Vector2<f64>, Vector2<f64>),
-    /// Frames in a row without a position fix (widens the match's gate).
+    /// Frames in a row without a position fix, and the instant of the first of them, µs
+    /// (they widen the match's gate).
     frames_lost: u32,
+    lost_since_us: Option<u64>,
     /// The radar's calibrated pose on the vehicle.
     mount: MountPose,
 }
@@ -506,6 +524,7 @@ impl RadarLocalizer {
             members: Vec::new(),
             prior: (0, start_position_m.coords, Vector2::zeros()),
             frames_lost: 0,
+            lost_since_us: None,
             mount: MountPose::AT_REFERENCE,
             part: *part,
             p,
@@ -617,11 +636,12 @@ impl RadarLocalizer {
         let (t0, p0, v0) = self.prior;
         let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
         let prior = p0 + velocity.unwrap_or(v0) * dt;
+        let gate = self.first_gate_m(t_us);
         let matched = self
             .match_map(
+                gate,
                 prior + lever,
                 sensor_heading,
-                &rot,
                 &points,
                 &dirs,
                 &inliers,
@@ -634,10 +654,13 @@ impl RadarLocalizer {
                 (x - lever, cov + g * g.transpose() * heading_var)
             });
         (self.point_dirs, self.inliers) = (dirs, inliers);
-        self.frames_lost = if matched.is_some() {
-            0
+        (self.frames_lost, self.lost_since_us) = if matched.is_some() {
+            (0, None)
         } else {
-            self.frames_lost.saturating_add(1)
+            (
+                self.frames_lost.saturating_add(1),
+                self.lost_since_us.or(Some(t_us)),
+            )
         };
         let v_world = velocity.unwrap_or(v0);
         let position = matched.map_or(prior, |(x, _)| x);
@@ -766,8 +789,27 @@ impl RadarLocalizer {
         }
     }
 
+    /// The match's first-iteration gate for the frame at `t_us`, m: `icp_gate_m`, doubled
+    /// for each frame without a fix since the last fix once the first of them is
+    /// `occlusion_hold_s` or more before `t_us`, up to `recovery_gate_m`.
+    fn first_gate_m(&self, t_us: u64) -> f64 {
+        let held = match (self.p.occlusion_hold_s, self.lost_since_us) {
+            (Some(hold_s), Some(since_us)) => {
+                (t_us.saturating_sub(since_us) as f64) * 1e-6 < hold_s
+            }
+            _ => false,
+        };
+        let widening = if held {
+            1.0
+        } else {
+            2f64.powi(self.frames_lost.min(16) as i32)
+        };
+        (self.p.icp_gate_m * widening).min(self.p.recovery_gate_m.max(self.p.icp_gate_m))
+    }
+
     /// Point-to-surface ICP of the radar's translation with its heading fixed, from `prior`,
-    /// over the points marked in `use_point`; returns the position, its covariance without the
+    /// over the points marked in `use_point`, with the first iteration's gate `gate` (m, see
+    /// [`RadarLocalizer::first_gate_m`]); returns the position, its covariance without the
     /// heading's share, and how it moves per radian of heading (less the sign: the solution
     /// moves by −turn), `None` with too few pairs.
     ///
@@ -781,9 +823,9 @@ impl RadarLocalizer {
     /// estimate leaves the reach of the cached cast.
     fn match_map(
         &mut self,
+        mut gate: f64,
         prior: Vector2<f64>,
         heading: ImuHeading,
-        rot: &Rotation2<f64>,
         points: &[RadarPoint],
         dirs: &[Vector2<f64>],
         use_point: &[bool],
@@ -797,8 +839,7 @@ impl RadarLocalizer {
             .max((self.p.min_match_fraction * offered as f64).ceil() as usize);
         let map_var = self.p.map_sigma_m.powi(2);
         let heading = heading.rad;
-        let mut gate = (self.p.icp_gate_m * 2f64.powi(self.frames_lost.min(16) as i32))
-            .min(self.p.recovery_gate_m.max(self.p.icp_gate_m));
+        let rot = Rotation2::new(heading);
         // What of each point offered stays the same from iteration to iteration.
         self.match_points.clear();
         self.match_points.extend(
@@ -905,6 +946,39 @@ fn remapped(step: Vector2<f64>, info: &Matrix2<f64>, min_info: f64) -> Vector2<f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_gate_holds_through_an_occlusion_then_widens_frame_by_frame() {
+        let scene = Scene::default();
+        let part = Awr1843Params::default();
+        let localizer = |occlusion_hold_s| {
+            let p = RadarProcessingParams {
+                occlusion_hold_s,
+                ..RadarProcessingParams::default()
+            };
+            RadarLocalizer::new(&part, p, &scene, Point2::origin(), 1).unwrap()
+        };
+        // The first frame without a fix at 1 s; then k more at 130 Hz.
+        let since_us = 1_000_000;
+        let at = |k: u32| since_us + u64::from(k) * 1_000_000 / 130;
+        let mut held = localizer(Some(0.5));
+        let mut at_once = localizer(None);
+        for k in 1..=80 {
+            for l in [&mut held, &mut at_once] {
+                (l.frames_lost, l.lost_since_us) = (k, Some(since_us));
+            }
+            // 0.5 m · 2^k up to 2 m at once; with the hold, 0.5 m for 0.5 s (frame 65 is
+            // the first at or after it, 500 ms), then the same.
+            let widened = (0.5 * 2f64.powi(k as i32)).min(2.0);
+            assert_eq!(at_once.first_gate_m(at(k)), widened, "frame {k}");
+            let expected = if k < 65 { 0.5 } else { widened };
+            assert_eq!(held.first_gate_m(at(k)), expected, "frame {k}, held");
+        }
+        // While fixes come, the plain gate.
+        held.lost_since_us = None;
+        held.frames_lost = 0;
+        assert_eq!(held.first_gate_m(at(100)), 0.5);
+    }
 
     #[test]
     fn remapping_takes_out_the_weak_eigendirection() {

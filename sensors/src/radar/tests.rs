@@ -570,15 +570,17 @@ fn lost_drives(q: RadarProcessingParams, starts: &[(f64, f64)]) -> (usize, usize
 
 #[test]
 fn a_lost_match_finds_the_map_again() {
-    // The radar starts believing it is up to 2 m from where it is, beyond the 0.5 m gate: the
-    // gate widens frame by frame until the walls and furniture pull the fix back. ICP is
+    // The radar starts believing it is up to 2 m from where it is, beyond the 0.5 m gate: once
+    // frames have gone without a fix for the 0.5 s an occlusion may last, the gate widens
+    // frame by frame until the walls and furniture pull the fix back. ICP is
     // local: from farther away, or with furniture between, it may settle elsewhere, and
     // whether it does depends on the noise, so this counts recoveries over seeds.
     let with_gate = |recovery_gate_m: f64| RadarProcessingParams {
         recovery_gate_m,
         ..RadarProcessingParams::default()
     };
-    // Measured: 159 of the 160 drives within 10 cm after 1 s (136 before a match had to pair
+    // Measured: 158 of the 160 drives within 10 cm after 1 s (160 with the gate widening from
+    // the first frame without a fix, `occlusion_hold_s: None`; 136 before a match had to pair
     // 30 % of its points).
     let (widening, _) = lost_drives(with_gate(2.0), &LOST_STARTS);
     assert!(widening >= 150, "{widening} of 160 drives recovered");
@@ -599,8 +601,8 @@ fn a_lost_match_finds_the_map_again() {
 #[test]
 fn a_match_that_pairs_few_of_its_points_gives_no_fix() {
     // On the way back from a wrong start, a match pairing a handful of its points reports
-    // a fix far off with a small σ. Measured over the 160 drives (≈20 000 fixes): none
-    // confidently wrong when 30 % must pair, 3238 when any 4 points do.
+    // a fix far off with a small σ. Measured over the 160 drives (≈20 000 frames): none
+    // confidently wrong when 30 % must pair, 8667 when any 4 points do.
     let (_, wrong) = lost_drives(RadarProcessingParams::default(), &LOST_STARTS);
     assert!(wrong <= 20, "{wrong} confidently wrong fixes");
     let anything = RadarProcessingParams {
@@ -608,6 +610,7 @@ fn a_match_that_pairs_few_of_its_points_gives_no_fix() {
         ..RadarProcessingParams::default()
     };
     let (_, wrong_anyway) = lost_drives(anything, &LOST_STARTS);
+    eprintln!("{wrong} confidently wrong fixes, {wrong_anyway} without the share");
     assert!(
         wrong_anyway >= 1000,
         "only {wrong_anyway} without the share"
