@@ -129,15 +129,17 @@ fn characterization_finds_gamma_saving_and_a_pasteable_block() {
 
 #[test]
 fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
-    // Two seeds whose RMSE moves by +1 cm and −1 cm at every rate below the maximum: the
+    // Two seeds whose RMSE moves from 10 cm by +1 cm and −1 cm at every rate below the maximum: the
     // paired change is {+1, −1} cm, std √2 cm, and its 95 % half-width t(0.975, 1)·√2/√2 =
-    // 12.706 cm. Within 1 cm would take 2·12.706² = 322.9 → 323 runs per rate.
+    // 12.706 cm. About a mean change of 0, the interval leaves the 1 cm tolerance behind at a
+    // half-width under 1 cm: 2·12.706² = 322.9 → 323 runs per rate.
     let dir = scratch("unresolved");
     let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
     let first = feel_sim::study::batch::job_seed(&scenario.name, 0);
     let spec = CharacterizeSpec::paper("noisy", vec![scenario], 2);
     let c = characterize(&spec, &dir, 1, |s| {
         let mut r = fake_run(s);
+        r.estimators[0].rmse_m = 0.1;
         if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
             r.estimators[0].rmse_m += if s.seed == first { 0.01 } else { -0.01 };
         }
@@ -157,6 +159,37 @@ fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
     }
     let text = fs::read_to_string(dir.join("asa.ron")).unwrap();
     assert!(text.contains("not resolved"), "{text}");
+}
+
+#[test]
+fn the_runs_needed_count_from_the_mean_change_to_the_tolerance() {
+    // Two seeds whose RMSE moves from 10 cm by +0.9 and +0.3 cm at every rate below the maximum: the
+    // paired change has mean 0.6 cm, std 0.3·√2 cm and 95 % half-width 12.706·0.3 = 3.812
+    // cm, so the interval holds the 1 cm tolerance. It leaves it behind once the half-width
+    // is under the 0.4 cm between mean and tolerance: 2·(3.812/0.4)² = 181.6 → 182 runs per
+    // rate (counting to a half-width of 1 cm instead would say 30, fewer than it takes).
+    let dir = scratch("near-tolerance");
+    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
+    let first = feel_sim::study::batch::job_seed(&scenario.name, 0);
+    let spec = CharacterizeSpec::paper("near", vec![scenario], 2);
+    let c = characterize(&spec, &dir, 1, |s| {
+        let mut r = fake_run(s);
+        r.estimators[0].rmse_m = 0.1;
+        if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
+            r.estimators[0].rmse_m += if s.seed == first { 0.009 } else { 0.003 };
+        }
+        Ok(r)
+    })
+    .unwrap();
+    let note = c
+        .notes
+        .iter()
+        .find(|n| n.starts_with("UWB") && n.contains("not resolved"))
+        .unwrap_or_else(|| panic!("no UWB note in {:?}", c.notes));
+    assert!(
+        note.contains("±3.8 cm") && note.contains("about 182 runs per rate"),
+        "{note}"
+    );
 }
 
 #[test]

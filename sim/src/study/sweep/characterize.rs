@@ -545,16 +545,30 @@ fn derive(uwb: Vec<CurvePoint>, radar: Vec<CurvePoint>, tolerance_m: f64) -> Cha
 
 /// A note when a rate's 95 % interval of `curve`'s paired RMSE change holds `tolerance_m`
 /// (see [`straddles`]): γ then rests on noise. Named: the widest such interval. The
-/// half-width falls as 1/√n, so about n·(half-width/tolerance)² runs per rate would bring it
-/// within the tolerance.
+/// half-width h falls as 1/√n, so an interval about a mean change m leaves the tolerance t
+/// behind after about n·(h/|t − m|)² runs per rate; the note gives the most that any open
+/// interval needs.
 fn resolution_note(curve: &[CurvePoint], tolerance_m: f64, sensor: &str) -> Option<String> {
     let p = widest_open(curve, tolerance_m)?;
     let (rate_hz, n, half_width) = (p.rate_hz, p.rmse_change.n, p.rmse_change.ci95_half_width?);
-    let needed = (n as f64 * (half_width / tolerance_m).powi(2)).ceil();
+    let needed = curve
+        .iter()
+        .filter(|q| straddles(q, tolerance_m))
+        .filter_map(|q| {
+            let h = q.rmse_change.ci95_half_width?;
+            let margin = (tolerance_m - q.rmse_change.mean).abs();
+            Some(q.rmse_change.n as f64 * (h / margin).powi(2))
+        })
+        .fold(0.0, f64::max);
+    let runs = if needed.is_finite() {
+        format!("about {} runs per rate would resolve it", needed.ceil())
+    } else {
+        "one rate's mean change sits on the tolerance itself, so more runs alone need not resolve it".to_owned()
+    };
     Some(format!(
         "{sensor}: the 95 % interval of the RMSE change against the maximum rate is up to \
          ±{:.1} cm (at {rate_hz} Hz, {n} runs per rate) and holds the {:.1} cm tolerance, so \
-         γ is not resolved; about {needed} runs per rate would resolve it",
+         γ is not resolved; {runs}",
         half_width * 100.0,
         tolerance_m * 100.0
     ))
