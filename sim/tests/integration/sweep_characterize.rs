@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, reason = "tests: a failed setup is a failed test")]
 
 use std::fs;
+use std::path::Path;
 
 use crate::sweep_support::{
     A_M, B_R_M, B_U_M, TAU_R_HZ, TAU_U_HZ, assert_png, fake_run, scenarios_dir, scratch,
@@ -127,31 +128,42 @@ fn characterization_finds_gamma_saving_and_a_pasteable_block() {
     assert_png(&dir.join("fig5.png"));
 }
 
-#[test]
-fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
-    // Two seeds whose RMSE moves from 10 cm by +1 cm and −1 cm at every rate below the maximum: the
-    // paired change is {+1, −1} cm, std √2 cm, and its 95 % half-width t(0.975, 1)·√2/√2 =
-    // 12.706 cm. About a mean change of 0, the interval leaves the 1 cm tolerance behind at a
-    // half-width under 1 cm: 2·12.706² = 322.9 → 323 runs per rate.
-    let dir = scratch("unresolved");
+/// A characterization of E2's race at 2 seeds whose RMSE is 10 cm at the maximum rates and
+/// 10 cm plus `changes_m` (first seed, second seed) at every other rate, in `dir`; its notes
+/// for `sensor` that say γ is not resolved.
+fn unresolved_notes(name: &str, changes_m: (f64, f64), dir: &Path, sensor: &str) -> String {
     let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
     let first = feel_sim::study::batch::job_seed(&scenario.name, 0);
-    let spec = CharacterizeSpec::paper("noisy", vec![scenario], 2);
-    let c = characterize(&spec, &dir, 1, |s| {
+    let spec = CharacterizeSpec::paper(name, vec![scenario], 2);
+    let c = characterize(&spec, dir, 1, |s| {
         let mut r = fake_run(s);
         r.estimators[0].rmse_m = 0.1;
         if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
-            r.estimators[0].rmse_m += if s.seed == first { 0.01 } else { -0.01 };
+            r.estimators[0].rmse_m += if s.seed == first {
+                changes_m.0
+            } else {
+                changes_m.1
+            };
         }
         Ok(r)
     })
     .unwrap();
+    c.notes
+        .iter()
+        .find(|n| n.starts_with(sensor) && n.contains("not resolved"))
+        .unwrap_or_else(|| panic!("no {sensor} note in {:?}", c.notes))
+        .clone()
+}
+
+#[test]
+fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
+    // Two seeds whose RMSE moves by +1 cm and −1 cm at every rate below the maximum: the
+    // paired change is {+1, −1} cm, std √2 cm, and its 95 % half-width t(0.975, 1)·√2/√2 =
+    // 12.706 cm. About a mean change of 0, the interval leaves the 1 cm tolerance behind at a
+    // half-width under 1 cm: 2·12.706² = 322.9 → 323 runs per rate.
+    let dir = scratch("unresolved");
     for sensor in ["UWB", "radar"] {
-        let note = c
-            .notes
-            .iter()
-            .find(|n| n.starts_with(sensor) && n.contains("not resolved"))
-            .unwrap_or_else(|| panic!("no {sensor} note in {:?}", c.notes));
+        let note = unresolved_notes("noisy", (0.01, -0.01), &dir, sensor);
         assert!(
             note.contains("±12.7 cm") && note.contains("about 323 runs per rate"),
             "{note}"
@@ -163,29 +175,12 @@ fn seeds_too_few_for_the_tolerance_are_named_with_the_runs_needed() {
 
 #[test]
 fn the_runs_needed_count_from_the_mean_change_to_the_tolerance() {
-    // Two seeds whose RMSE moves from 10 cm by +0.9 and +0.3 cm at every rate below the maximum: the
+    // Two seeds whose RMSE moves by +0.9 and +0.3 cm at every rate below the maximum: the
     // paired change has mean 0.6 cm, std 0.3·√2 cm and 95 % half-width 12.706·0.3 = 3.812
     // cm, so the interval holds the 1 cm tolerance. It leaves it behind once the half-width
     // is under the 0.4 cm between mean and tolerance: 2·(3.812/0.4)² = 181.6 → 182 runs per
     // rate (counting to a half-width of 1 cm instead would say 30, fewer than it takes).
-    let dir = scratch("near-tolerance");
-    let scenario = load_scenario(&scenarios_dir().join("e2-race-high.ron")).unwrap();
-    let first = feel_sim::study::batch::job_seed(&scenario.name, 0);
-    let spec = CharacterizeSpec::paper("near", vec![scenario], 2);
-    let c = characterize(&spec, &dir, 1, |s| {
-        let mut r = fake_run(s);
-        r.estimators[0].rmse_m = 0.1;
-        if (s.sensors.uwb_rate_hz, s.sensors.radar_rate_hz) != (10.0, 130.0) {
-            r.estimators[0].rmse_m += if s.seed == first { 0.009 } else { 0.003 };
-        }
-        Ok(r)
-    })
-    .unwrap();
-    let note = c
-        .notes
-        .iter()
-        .find(|n| n.starts_with("UWB") && n.contains("not resolved"))
-        .unwrap_or_else(|| panic!("no UWB note in {:?}", c.notes));
+    let note = unresolved_notes("near", (0.009, 0.003), &scratch("near-tolerance"), "UWB");
     assert!(
         note.contains("±3.8 cm") && note.contains("about 182 runs per rate"),
         "{note}"
