@@ -57,10 +57,10 @@ pub struct RadarProcessingParams {
     /// taken for people hiding part of the view, and the gate stays at `icp_gate_m`. 0.5 s
     /// is the longest a passer-by hides a line of sight: a body 0.5 m across (the movers'
     /// people) at walking speeds of 1–1.5 m/s (Knoblauch, Pietrucha & Nitzburg, "Field
-    /// studies of pedestrian walking speed", TRR 1538, 1996). `None`: the gate widens from the first frame without a
-    /// fix, which at 130 Hz makes it 2 m after 15 ms; in the busy office as planned, where
-    /// people hide most of the room for a frame or two, a match so widened jumped to an
-    /// alignment 1.9 m off in 7 of 16 seeds (docs/as-built.md).
+    /// studies of pedestrian walking speed", TRR 1538, 1996). `None`: the gate widens from
+    /// the first frame without a fix, which at 130 Hz makes it 2 m after 15 ms; in the busy
+    /// office as planned, where people hide most of the room for a frame or two, a match so
+    /// widened jumped to an alignment 1.9 m off in 7 of 16 seeds (docs/as-built.md).
     pub occlusion_hold_s: Option<f64>,
     /// σ of the prior position (previous fix propagated with the radar's velocity), m: the
     /// match returns the prior with this σ along directions the map does not constrain.
@@ -475,9 +475,10 @@ pub struct RadarLocalizer {
     members: Vec<usize>,
     /// Prior: time, µs, position, velocity (world frame).
     prior: (u64, Vector2<f64>, Vector2<f64>),
-    /// Frames in a row without a position fix, and the instant of the first of them, µs
-    /// (they widen the match's gate).
+    /// Frames in a row without a position fix (they widen the match's gate).
     frames_lost: u32,
+    /// The instant of the first of those frames, µs (`None` while fixes come): how long
+    /// the outage has lasted, for `occlusion_hold_s`.
     lost_since_us: Option<u64>,
     /// The radar's calibrated pose on the vehicle.
     mount: MountPose,
@@ -642,6 +643,7 @@ impl RadarLocalizer {
                 gate,
                 prior + lever,
                 sensor_heading,
+                &rot,
                 &points,
                 &dirs,
                 &inliers,
@@ -821,11 +823,16 @@ impl RadarLocalizer {
     /// is left out. Each iteration solves the linear point-to-line problem exactly; iterations
     /// go on while the estimate still moves by 1 cm or more, with the fan recast whenever the
     /// estimate leaves the reach of the cached cast.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the frame's values process() already computed, passed rather than recomputed"
+    )]
     fn match_map(
         &mut self,
         mut gate: f64,
         prior: Vector2<f64>,
         heading: ImuHeading,
+        rot: &Rotation2<f64>,
         points: &[RadarPoint],
         dirs: &[Vector2<f64>],
         use_point: &[bool],
@@ -839,7 +846,6 @@ impl RadarLocalizer {
             .max((self.p.min_match_fraction * offered as f64).ceil() as usize);
         let map_var = self.p.map_sigma_m.powi(2);
         let heading = heading.rad;
-        let rot = Rotation2::new(heading);
         // What of each point offered stays the same from iteration to iteration.
         self.match_points.clear();
         self.match_points.extend(
