@@ -515,7 +515,9 @@ impl Recorder {
         })
     }
 
-    /// The layout the viewer opens with: the map on the left, four plots stacked on the right.
+    /// The layout the viewer opens with: the map on the left, five plots stacked on the right.
+    /// UWB and radar rates get a plot each: on one axis up to the radar's 130 Hz, a UWB step
+    /// from 10 to 7 Hz (the paper's γ_u) is a few pixels.
     fn blueprint() -> Blueprint {
         let plot = |name: &str, path: &str| -> ContainerLike {
             TimeSeriesView::new(name)
@@ -527,7 +529,8 @@ impl Recorder {
             .with_contents([format!("+ /{MAP}/**")]);
         let plots = Vertical::new([
             plot("Position error (m)", "error"),
-            plot("Sensor rates (Hz)", "rate"),
+            plot("UWB rate (Hz)", "rate/f_uwb"),
+            plot("Radar rate (Hz)", "rate/f_radar"),
             plot("Sensing power (W)", "power"),
             plot("Nearest obstacle (m)", "nearest"),
         ]);
