@@ -653,8 +653,9 @@ impl Recorder {
         self.rec.set_time(SIM_TIME, Duration::from_micros(t_us));
     }
 
-    /// Logs the movers' routes once, as faint polylines (a looped route is drawn open).
-    pub fn log_mover_routes(&mut self, routes: &[&[Point2<f64>]]) -> Result<(), RecordError> {
+    /// Logs the movers' routes once, as faint polylines (each the line its walker follows,
+    /// m; see [`crate::site::movers::Route::walked_line`]).
+    pub fn log_mover_routes(&mut self, routes: &[Vec<Point2<f64>>]) -> Result<(), RecordError> {
         if routes.is_empty() {
             return Ok(());
         }

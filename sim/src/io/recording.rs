@@ -63,7 +63,13 @@ impl Observer for RecordingObserver {
             scenario.site.built.unmapped.iter().map(|o| o.at).collect();
         self.recorder
             .log_static_map(&scenario.site.map.scene(), &unmapped)
-            .map_err(observe)
+            .map_err(observe)?;
+        let routes: Vec<_> = scenario
+            .movers()
+            .iter()
+            .map(|m| m.route.walked_line())
+            .collect();
+        self.recorder.log_mover_routes(&routes).map_err(observe)
     }
 
     fn uwb(

@@ -84,6 +84,12 @@ impl Route {
         &self.points
     }
 
+    /// The line its walker follows, m: the points, and the first again to close a loop.
+    pub fn walked_line(&self) -> Vec<Point2<f64>> {
+        let closing = self.points.first().filter(|_| self.looped);
+        self.points.iter().chain(closing).copied().collect()
+    }
+
     /// Where the route puts its walker at `t_s` when nothing stops it: at the first point
     /// before `start_s`, at the last after a single pass.
     pub fn state_at(&self, t_s: f64) -> MoverState {
@@ -332,6 +338,28 @@ mod tests {
         let back = r.state_at(6.0 - 1.25);
         assert!((back.position_m - Point2::new(1.5, 2.0)).norm() < 1e-12);
         assert!((back.velocity_mps - Vector2::new(-1.2, -1.6)).norm() < 1e-12);
+    }
+
+    /// The drawn line is the walked one: a loop's closes back to its start, and its length is
+    /// a pass's (3 + 4 + 5 m); an open route ends at its last point.
+    #[test]
+    fn the_walked_line_closes_a_loop_and_leaves_an_open_route_open() {
+        let points = vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(3.0, 0.0),
+            Point2::new(3.0, 4.0),
+        ];
+        let length =
+            |line: &[Point2<f64>]| -> f64 { line.windows(2).map(|w| (w[1] - w[0]).norm()).sum() };
+        let looped = Route::new(points.clone(), 1.0, 0.0, true);
+        let line = looped.walked_line();
+        assert_eq!(line.len(), 4);
+        assert_eq!(line.first(), line.last());
+        assert_eq!(length(&line), 12.0);
+        assert_eq!(length(&line), looped.length_m());
+        let open = Route::new(points.clone(), 1.0, 0.0, false);
+        assert_eq!(open.walked_line(), points);
+        assert_eq!(length(&open.walked_line()), open.length_m());
     }
 
     #[test]

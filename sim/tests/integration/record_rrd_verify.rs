@@ -4,7 +4,8 @@
 //!
 //! The data are synthetic (no runner): a vehicle going round a race track in a 12 × 8 m room
 //! with a few obstacles, estimates wobbling around the truth, UWB ranges with an NLOS episode
-//! and a ray-cast radar cloud with ghosts, logged at the rates the runner uses.
+//! and a ray-cast radar cloud with ghosts, logged at the rates the runner uses. One test
+//! records a real run (the busy office) for what only the runner's observer logs.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -355,4 +356,49 @@ fn a_range_to_an_unknown_anchor_is_an_error() {
     );
     let nan = rec.log_estimate("feel", p(f64::NAN, 1.0), Matrix2::identity());
     assert!(nan.is_err());
+}
+
+/// A run's recording holds what docs/recording.md lists for a site with movers: the map the
+/// vehicle holds, the objects it lacks, the movers and the routes they walk. Read back with
+/// `rerun rrd print`, which names every entity of the file.
+#[test]
+fn a_run_with_movers_records_the_map_the_unmapped_objects_the_movers_and_their_routes() {
+    use feel_sim::io::recording::RecordingObserver;
+    let scenario_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/busy-office.ron");
+    let scenario = feel_sim::load_scenario(&scenario_path).unwrap();
+    let file = out_path("record_busy_office.rrd");
+    let mut observer = RecordingObserver::new(Recorder::save(&file).unwrap());
+    feel_sim::run::run(&scenario, &mut [&mut observer]).unwrap();
+    drop(observer);
+    let out = match Command::new("rerun")
+        .args(["rrd", "print"])
+        .arg(&file)
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "`rerun` is not on PATH: {VIEWER_INSTALL}"
+            );
+            return;
+        }
+        Err(e) => panic!("cannot run `rerun rrd print`: {e}"),
+    };
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for entity in [
+        "map/world/unmapped",
+        "map/movers/routes",
+        "map/movers/people",
+    ] {
+        assert!(
+            printed.contains(entity),
+            "{entity} is not in the recording:\n{printed}"
+        );
+    }
 }
