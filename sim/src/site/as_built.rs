@@ -256,12 +256,15 @@ impl Site {
             });
             let _ = write!(
                 out,
-                "\n  {}{what}: shift ({:+.1}, {:+.1}) mm, turn {:+.2} mrad",
+                "\n  {}{what}: shift ({}, {}) mm",
                 d.part,
-                d.shift_m.x * 1e3,
-                d.shift_m.y * 1e3,
-                d.turn_rad * 1e3
+                signed(d.shift_m.x * 1e3, 1),
+                signed(d.shift_m.y * 1e3, 1),
             );
+            // Circles and anchors have no orientation: their deviations never turn.
+            if d.turn_rad != 0.0 {
+                let _ = write!(out, ", turn {} mrad", signed(d.turn_rad * 1e3, 2));
+            }
         }
         for (i, o) in self.built.unmapped.iter().enumerate() {
             let _ = write!(
@@ -285,6 +288,21 @@ pub fn site_key(site_seed: u64, name: &str) -> u64 {
     Keyed::new(site_seed, &format!("site {name}"))
         .draws(OBJECT, 0)
         .random()
+}
+
+/// `v` with its sign and `decimals` decimals; a value that rounds to zero is "+0.0", not
+/// "-0.0".
+fn signed(v: f64, decimals: usize) -> String {
+    let text = format!("{v:+.decimals$}");
+    if text
+        .trim_start_matches(['+', '-'])
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        format!("{:+.decimals$}", 0.0)
+    } else {
+        text
+    }
 }
 
 /// A uniform draw in [−1, 1).
@@ -515,4 +533,19 @@ fn place_clutter(
         placed.push(found.ok_or_else(|| error(placed.len()))?);
     }
     Ok(placed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::signed;
+
+    #[test]
+    fn a_deviation_that_rounds_to_zero_prints_without_a_minus_sign() {
+        assert_eq!(signed(-1e-6, 1), "+0.0");
+        assert_eq!(signed(-0.0, 2), "+0.00");
+        assert_eq!(signed(-0.04, 1), "+0.0");
+        assert_eq!(signed(-0.05, 1), "-0.1");
+        assert_eq!(signed(5.66, 1), "+5.7");
+        assert_eq!(signed(-60.44, 1), "-60.4");
+    }
 }
