@@ -38,6 +38,30 @@ fn run_with_outputs(dir: &Path, scenario: &str, seed: &str) -> (String, String, 
     )
 }
 
+/// With `feel_adaptive`, longer than the header's "estimator", every row's RMSE still ends
+/// in the column where "RMSE cm" ends.
+#[test]
+fn the_results_table_keeps_its_columns_for_a_long_estimator_name() {
+    let out = feel(&["run", "scenarios/busy-office.ron"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let header = stdout
+        .lines()
+        .find(|l| l.starts_with("estimator"))
+        .expect("a table header");
+    let rmse_end = header.find("RMSE cm").unwrap() + "RMSE cm".len();
+    let rows: Vec<&str> = ["feel ", "imu_uwb ", "imu_radar ", "feel_adaptive "]
+        .iter()
+        .map(|name| stdout.lines().find(|l| l.starts_with(name)).unwrap())
+        .collect();
+    for row in rows {
+        let name_end = row.find(' ').unwrap();
+        let rmse = row[name_end..].split_whitespace().next().unwrap();
+        let end = row.find(rmse).unwrap() + rmse.len();
+        assert_eq!(end, rmse_end, "{row:?} against {header:?}");
+    }
+}
+
 #[test]
 fn run_prints_a_table_and_writes_the_public_formats() {
     let dir = temp_dir("formats");

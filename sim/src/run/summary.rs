@@ -155,15 +155,21 @@ impl RunSummary {
             );
         }
         let _ = writeln!(out);
+        // As wide as the longest name (`feel_adaptive`), so the columns stay in line.
+        let width = self
+            .estimators
+            .iter()
+            .map(|e| e.name.len())
+            .fold("estimator".len() + 1, usize::max);
         let _ = writeln!(
             out,
-            "{:<10} {:>9} {:>9} {:>9} {:>9}",
+            "{:<width$} {:>9} {:>9} {:>9} {:>9}",
             "estimator", "RMSE cm", "p95 cm", "max cm", "step ns"
         );
         for e in &self.estimators {
             let _ = writeln!(
                 out,
-                "{:<10} {:>9.2} {:>9.2} {:>9.2} {:>9.0}",
+                "{:<width$} {:>9.2} {:>9.2} {:>9.2} {:>9.0}",
                 e.name,
                 e.rmse_m * 100.0,
                 e.p95_error_m * 100.0,
