@@ -265,25 +265,25 @@ fn out_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_TARGET_TMPDIR")).join(name)
 }
 
-/// Runs `rerun rrd verify FILE`; `None` when `rerun` is not installed.
-fn rrd_verify(file: &Path) -> Option<std::process::Output> {
+/// Runs `rerun rrd COMMAND FILE` (`verify`, `print`); `None` when `rerun` is not installed.
+fn rerun_rrd(command: &str, file: &Path) -> Option<std::process::Output> {
     match Command::new("rerun")
         .arg("rrd")
-        .arg("verify")
+        .arg(command)
         .arg(file)
         .output()
     {
         Ok(out) => Some(out),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let msg = format!(
-                "`rerun` is not on PATH, so the recording cannot be verified; install it with \
+                "`rerun` is not on PATH, so the recording cannot be read back; install it with \
                  `{VIEWER_INSTALL}`"
             );
             assert!(std::env::var_os("CI").is_none(), "{msg}");
             eprintln!("\n!!!!!!!! SKIPPED: {msg} !!!!!!!!\n");
             None
         }
-        Err(e) => panic!("cannot run `rerun rrd verify`: {e}"),
+        Err(e) => panic!("cannot run `rerun rrd {command}`: {e}"),
     }
 }
 
@@ -295,7 +295,7 @@ fn recording_of_a_short_run_passes_rrd_verify() {
     drop(rec);
     let size = std::fs::metadata(&file).unwrap().len();
     assert!(size > 10_000, "suspiciously small recording: {size} B");
-    let Some(out) = rrd_verify(&file) else {
+    let Some(out) = rerun_rrd("verify", &file) else {
         return;
     };
     assert!(
@@ -328,7 +328,7 @@ fn sixty_seconds_at_maximum_rates_stay_under_50_mb() {
         size > 1_000_000,
         "60 s recording is only {size} B: was everything logged?"
     );
-    let Some(out) = rrd_verify(&file) else {
+    let Some(out) = rerun_rrd("verify", &file) else {
         return;
     };
     assert!(
@@ -370,20 +370,8 @@ fn a_run_with_movers_records_the_map_the_unmapped_objects_the_movers_and_their_r
     let mut observer = RecordingObserver::new(Recorder::save(&file).unwrap());
     feel_sim::run::run(&scenario, &mut [&mut observer]).unwrap();
     drop(observer);
-    let out = match Command::new("rerun")
-        .args(["rrd", "print"])
-        .arg(&file)
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "`rerun` is not on PATH: {VIEWER_INSTALL}"
-            );
-            return;
-        }
-        Err(e) => panic!("cannot run `rerun rrd print`: {e}"),
+    let Some(out) = rerun_rrd("print", &file) else {
+        return;
     };
     let printed = String::from_utf8_lossy(&out.stdout);
     assert!(
