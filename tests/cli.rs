@@ -888,16 +888,14 @@ fn calibrate_uwb_writes_the_parameter_file_and_bad_input_exits_2() {
 fn imu_capture(seconds: u64, rate_dps: f64, turn_s: (f64, f64)) -> String {
     use feel_capture::imu::{AccelRange, GyroRange, RawSample, write_raw_csv};
     use feel_sensors::GroundTruth;
-    use feel_sensors::imu::{Mpu6050, Mpu6050Params, STANDARD_GRAVITY_MPS2};
+    use feel_sensors::imu::{Mpu6050, Mpu6050Params};
+    use feel_sim::io::native::raw_sample;
     let p = Mpu6050Params {
         sample_rate_hz: 100.0,
         dlpf_cfg: 5,
         ..Mpu6050Params::default()
     };
     let mut model = Mpu6050::new(p, 7).unwrap();
-    let accel_lsb = STANDARD_GRAVITY_MPS2 / AccelRange::G2.lsb_per_g();
-    let gyro_lsb = 1f64.to_radians() / GyroRange::Dps250.lsb_per_dps();
-    let word = |v: f64, lsb: f64| (v / lsb).round() as i16;
     let samples: Vec<RawSample> = (0..seconds * 100)
         .map(|k| {
             let t = k as f64 / 100.0;
@@ -906,18 +904,7 @@ fn imu_capture(seconds: u64, rate_dps: f64, turn_s: (f64, f64)) -> String {
                 yaw_rate_radps: if turning { rate_dps.to_radians() } else { 0.0 },
                 ..GroundTruth::at_rest(k * 10_000)
             });
-            RawSample {
-                t_us: s.t_us,
-                accel_range: AccelRange::G2,
-                gyro_range: GyroRange::Dps250,
-                accel: [
-                    word(s.accel_body_mps2.x, accel_lsb),
-                    word(s.accel_body_mps2.y, accel_lsb),
-                    AccelRange::G2.lsb_per_g() as i16,
-                ],
-                temp: 0,
-                gyro: [0, 0, word(s.gyro_z_radps, gyro_lsb)],
-            }
+            raw_sample(&s, AccelRange::G2, GyroRange::Dps250)
         })
         .collect();
     write_raw_csv(&samples)

@@ -14,6 +14,10 @@ use crate::text::{Field, Row, Table, parse_fixed};
 
 /// Standard gravity, m/s² (CGPM 1901; the MPU6050's g).
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
+/// `TEMP_OUT` per °C, LSB (Register Map rev. 4.2 §4.18).
+const TEMP_LSB_PER_C: f64 = 340.0;
+/// Die temperature at `TEMP_OUT` = 0, °C (Register Map rev. 4.2 §4.18).
+const TEMP_AT_ZERO_C: f64 = 36.53;
 /// Bytes of one burst read from `ACCEL_XOUT_H` on: accel x, y, z, temperature, gyro x, y, z.
 pub const REGISTERS_LEN: usize = 14;
 
@@ -128,6 +132,32 @@ impl RawSample {
         out
     }
 
+    /// The registers the chip at `accel_range` and `gyro_range` reads for specific force
+    /// `accel_mps2` (x, y, z, m/s²), rate `gyro_radps` (rad/s) and die temperature `temp_c`
+    /// (°C), each rounded to the nearest LSB and held at full scale, as the ADC saturates:
+    /// the inverse of [`RawSample::to_physical`].
+    pub fn from_physical(
+        t_us: u64,
+        accel_range: AccelRange,
+        gyro_range: GyroRange,
+        accel_mps2: [f64; 3],
+        gyro_radps: [f64; 3],
+        temp_c: f64,
+    ) -> Self {
+        let per_mps2 = accel_range.lsb_per_g() / STANDARD_GRAVITY_MPS2;
+        let per_radps = gyro_range.lsb_per_dps().to_degrees();
+        // `as` saturates: beyond the 16 bits the word holds at i16::MIN or i16::MAX.
+        let word = |v: f64, per_unit: f64| (v * per_unit).round() as i16;
+        Self {
+            t_us,
+            accel_range,
+            gyro_range,
+            accel: accel_mps2.map(|v| word(v, per_mps2)),
+            temp: word(temp_c - TEMP_AT_ZERO_C, TEMP_LSB_PER_C),
+            gyro: gyro_radps.map(|v| word(v, per_radps)),
+        }
+    }
+
     /// The sample in physical units: m/s², rad/s, °C.
     pub fn to_physical(&self) -> ImuSample {
         let a = STANDARD_GRAVITY_MPS2 / self.accel_range.lsb_per_g();
@@ -136,7 +166,7 @@ impl RawSample {
             t_us: self.t_us,
             accel_mps2: self.accel.map(|v| Some(f64::from(v) * a)),
             gyro_radps: self.gyro.map(|v| Some(f64::from(v) * g)),
-            temp_c: Some(f64::from(self.temp) / 340.0 + 36.53),
+            temp_c: Some(f64::from(self.temp) / TEMP_LSB_PER_C + TEMP_AT_ZERO_C),
         }
     }
 }

@@ -455,6 +455,34 @@ fn mpu6050_raw_fixture_scales_per_register_map() {
     assert!((p16.gyro_radps[0].unwrap() - (131.0 / 16.4_f64).to_radians()).abs() < 1e-12);
 }
 
+/// Physical values back to registers: the fixture's words from their register-map values,
+/// rounding to the nearest LSB, and saturation at full scale, as the ADC holds.
+#[test]
+fn mpu6050_registers_from_physical_values_invert_the_scaling() {
+    let g = 9.806_65;
+    let dps = 1f64.to_radians();
+    let raw = imu::RawSample::from_physical(
+        1000,
+        AccelRange::G2,
+        GyroRange::Dps250,
+        // 1 g, −0.5 g, 3 g (past ±2 g); 1 °/s, −1 °/s + 0.4 LSB, −300 °/s (past ±250 °/s).
+        [g, -0.5 * g, 3.0 * g],
+        [dps, -dps * (1.0 - 0.4 / 131.0), -300.0 * dps],
+        -521.0 / 340.0 + 36.53,
+    );
+    assert_eq!(raw.accel, [16384, -8192, 32767]);
+    assert_eq!(raw.gyro, [131, -131, -32768]);
+    assert_eq!(raw.temp, -521);
+    assert_eq!(
+        raw.registers(),
+        imu::read_raw_csv(
+            "t_us,accel_fs_g,gyro_fs_dps,regs\n1000,2,250,4000E0007FFFFDF70083FF7D8000\n"
+        )
+        .unwrap()[0]
+            .registers()
+    );
+}
+
 #[test]
 fn mpu6050_raw_errors_name_line_field_and_value() {
     let bad_fs = format!(

@@ -2,8 +2,8 @@
 //! capture") to standard output, so `feel calibrate` can be tried without hardware:
 //!
 //! - `imu HOURS RATE_HZ DLPF_CFG SEED`: the MPU6050 model at rest as a raw register CSV
-//!   (`mpu6050-raw-csv`), ±2 g and ±250 °/s, gravity +1 g on z; the model is planar, so
-//!   accel z, gyro x and y carry no noise.
+//!   (`mpu6050-raw-csv`), ±2 g and ±250 °/s, as `--native` writes it: gravity +1 g on z, the
+//!   die at 25 °C; the model is planar, so accel z, gyro x and y carry no noise.
 //! - `uwb SIGMA_M X,Y,Z CYCLES SEED`: `lec` lines at 10 Hz from a tag at X,Y,Z to four anchors
 //!   at the corners of a 6 × 4 m room 2.5 m up, with Gaussian range noise of σ SIGMA_M and
 //!   biases of +3, −2, 0 and +8 cm, printed to the cm as PANS does.
@@ -14,8 +14,9 @@ use std::process::ExitCode;
 use feel_capture::imu::{AccelRange, GyroRange, RawSample, write_raw_csv};
 use feel_capture::uwb::{LecAnchor, LecLine, write_lec_line};
 use feel_sensors::GroundTruth;
-use feel_sensors::imu::{Mpu6050, Mpu6050Params, STANDARD_GRAVITY_MPS2};
+use feel_sensors::imu::{Mpu6050, Mpu6050Params};
 use feel_sensors::rng::Keyed;
+use feel_sim::io::native::raw_sample;
 use rand_distr::{Distribution, StandardNormal};
 
 const USAGE: &str = "usage: static_capture imu HOURS RATE_HZ DLPF_CFG SEED\n       static_capture uwb SIGMA_M X,Y,Z CYCLES SEED";
@@ -40,26 +41,11 @@ fn imu(args: &[String]) -> Result<String, String> {
     };
     let mut model = Mpu6050::new(p, seed).map_err(|e| e.to_string())?;
     let dt_us = (1e6 / rate).round() as u64;
-    let accel_lsb = STANDARD_GRAVITY_MPS2 / AccelRange::G2.lsb_per_g();
-    let gyro_lsb = 1f64.to_radians() / GyroRange::Dps250.lsb_per_dps();
     let n = (hours * 3600.0 * rate) as u64;
     let samples: Vec<RawSample> = (0..n)
         .map(|k| {
             let s = model.sample(&GroundTruth::at_rest(k * dt_us));
-            // The model's outputs are whole LSBs already.
-            let word = |v: f64, lsb: f64| (v / lsb).round() as i16;
-            RawSample {
-                t_us: s.t_us,
-                accel_range: AccelRange::G2,
-                gyro_range: GyroRange::Dps250,
-                accel: [
-                    word(s.accel_body_mps2.x, accel_lsb),
-                    word(s.accel_body_mps2.y, accel_lsb),
-                    AccelRange::G2.lsb_per_g() as i16,
-                ],
-                temp: 0,
-                gyro: [0, 0, word(s.gyro_z_radps, gyro_lsb)],
-            }
+            raw_sample(&s, AccelRange::G2, GyroRange::Dps250)
         })
         .collect();
     Ok(write_raw_csv(&samples))

@@ -352,27 +352,33 @@ pub(crate) fn skip_literal(b: &[u8], i: usize) -> usize {
     }
 }
 
+/// The index in `b` past the white space and comments from `at` on (not past a string:
+/// that is a value).
+pub(crate) fn skip_blank(b: &[u8], mut at: usize) -> usize {
+    loop {
+        while b.get(at).is_some_and(u8::is_ascii_whitespace) {
+            at += 1;
+        }
+        let past = if b.get(at) == Some(&b'/') {
+            skip_literal(b, at)
+        } else {
+            at
+        };
+        if past == at {
+            return at;
+        }
+        at = past;
+    }
+}
+
 /// From `i`, past white space, comments and an explicit `Some(` (`Some([...])`,
 /// `Some(Clutter(...))`): the start of the value inside the option.
 fn past_some(b: &[u8], i: usize) -> usize {
-    let skip = |mut k: usize| {
-        while k < b.len() {
-            let j = skip_literal(b, k);
-            if j != k {
-                k = j;
-            } else if b[k].is_ascii_whitespace() {
-                k += 1;
-            } else {
-                break;
-            }
-        }
-        k
-    };
-    let i = skip(i);
+    let i = skip_blank(b, i);
     if b[i.min(b.len())..].starts_with(b"Some") {
-        let open = skip(i + 4);
+        let open = skip_blank(b, i + 4);
         if b.get(open) == Some(&b'(') {
-            return skip(open + 1);
+            return skip_blank(b, open + 1);
         }
     }
     i

@@ -45,10 +45,32 @@ pub const PLATFORM_XWR1843: u32 = 0xA1843;
 pub const ANCHOR_ADDRESS_BASE: u16 = 0xA000;
 /// Quality factor of a position, %: 100 (the model has no quality figure; ours).
 pub const POSITION_QUALITY: u8 = 100;
-/// `TEMP_OUT` written: 25 °C, the MPU6050's specification temperature (Product
-/// Specification rev. 3.4, §6: "TA = 25 °C"), as (25 − 36.53)·340 LSB (Register Map §4.18).
-/// The model has no die temperature.
-pub const TEMP_OUT_25C: i16 = -3920;
+/// The die temperature written, °C: 25 °C, the MPU6050's specification temperature (Product
+/// Specification rev. 3.4, §6: "TA = 25 °C"), `TEMP_OUT` −3920 LSB. The model has no die
+/// temperature.
+pub const TEMP_WRITTEN_C: f64 = 25.0;
+
+/// The registers an MPU6050 at `accel_range` and `gyro_range` reads for the model's sample
+/// `s`: z +1 g, the specific force on a level vehicle, and x, y rates 0 (the model is planar),
+/// at [`TEMP_WRITTEN_C`].
+pub fn raw_sample(
+    s: &ImuSample<f64>,
+    accel_range: raw_imu::AccelRange,
+    gyro_range: raw_imu::GyroRange,
+) -> RawSample {
+    RawSample::from_physical(
+        s.t_us,
+        accel_range,
+        gyro_range,
+        [
+            s.accel_body_mps2.x,
+            s.accel_body_mps2.y,
+            STANDARD_GRAVITY_MPS2,
+        ],
+        [0.0, 0.0, s.gyro_z_radps],
+        TEMP_WRITTEN_C,
+    )
+}
 
 /// The streams of `--native`: `radar.dat`, `uwb.lec`, `uwb.tlv`, `imu_raw.csv`.
 pub struct NativeStreams {
@@ -163,22 +185,7 @@ impl StreamFiles for NativeStreams {
     }
 
     fn imu(&mut self, s: &ImuSample<f64>) -> Result<(), ObserveError> {
-        let per_mps2 = self.accel_range.lsb_per_g() / STANDARD_GRAVITY_MPS2;
-        let per_radps = self.gyro_range.lsb_per_dps().to_degrees();
-        let sample = RawSample {
-            t_us: s.t_us,
-            accel_range: self.accel_range,
-            gyro_range: self.gyro_range,
-            // z: +1 g, the specific force on a level vehicle (the model has no z channel).
-            accel: [
-                register(s.accel_body_mps2.x, per_mps2),
-                register(s.accel_body_mps2.y, per_mps2),
-                register(STANDARD_GRAVITY_MPS2, per_mps2),
-            ],
-            temp: TEMP_OUT_25C,
-            // x, y rates: 0 (the model has no roll or pitch).
-            gyro: [0, 0, register(s.gyro_z_radps, per_radps)],
-        };
+        let sample = raw_sample(s, self.accel_range, self.gyro_range);
         self.imu.bytes(raw_imu::write_raw_line(&sample).as_bytes())
     }
 

@@ -23,7 +23,7 @@ pub mod uwb;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::error::skip_literal;
+use crate::error::{skip_blank, skip_literal};
 use crate::scenario::overlay::Node;
 
 /// A measured figure and its 1σ uncertainty, in the figure's units.
@@ -504,7 +504,7 @@ fn section_edits<'a>(
         .collect();
     if let Some(&(.., (_, ve))) = fields.iter().max_by_key(|(_, k, _)| *k)
         && !added.is_empty()
-        && !text[skip_blank(text, ve)..].starts_with(',')
+        && !text[skip_blank(text.as_bytes(), ve)..].starts_with(',')
     {
         edits.push(Edit {
             start: ve,
@@ -557,30 +557,10 @@ fn section_edits<'a>(
     edits
 }
 
-/// The offset in `text` past the whitespace and comments from `at` on.
-fn skip_blank(text: &str, mut at: usize) -> usize {
-    let b = text.as_bytes();
-    loop {
-        while b.get(at).is_some_and(u8::is_ascii_whitespace) {
-            at += 1;
-        }
-        // A comment (not a string: that is a value).
-        let past = if b.get(at) == Some(&b'/') {
-            skip_literal(b, at)
-        } else {
-            at
-        };
-        if past == at {
-            return at;
-        }
-        at = past;
-    }
-}
-
 /// The span of the value itself in `text`, a RON value as a field's raw text holds it (which
 /// may carry comments before and after): from its first character to past its last.
 fn value_span(text: &str) -> (usize, usize) {
-    let start = skip_blank(text, 0);
+    let start = skip_blank(text.as_bytes(), 0);
     let b = text.as_bytes();
     let (mut i, mut end, mut depth) = (start, start, 0i32);
     while i < b.len() {
