@@ -267,6 +267,22 @@ pub(crate) fn first_identifier(text: &str) -> Option<String> {
     (!ident.is_empty()).then_some(ident)
 }
 
+/// `value` as an error shows it: its text, but a number whose decimal form runs past 17
+/// digits (`1e300` and `-1e-30` as f64 `Display` writes them, every zero spelt out) in
+/// exponent form, as the user would have written it. A whole number that fits 64 bits (a
+/// seed, a count) stays as it is.
+pub(crate) fn readable(value: impl std::fmt::Display) -> String {
+    let text = value.to_string();
+    let digits = text.bytes().filter(u8::is_ascii_digit).count();
+    if digits <= 17 || text.parse::<u64>().is_ok() || text.parse::<i64>().is_ok() {
+        return text;
+    }
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() => format!("{v:e}"),
+        _ => text,
+    }
+}
+
 /// Builds [`LoadError::Invalid`].
 pub(crate) fn invalid(
     path: &std::path::Path,
@@ -278,7 +294,7 @@ pub(crate) fn invalid(
         path: path.to_path_buf(),
         line: None,
         field: field.into(),
-        value: value.to_string(),
+        value: readable(value),
         allowed: allowed.into(),
     }
 }
@@ -487,6 +503,23 @@ pub(crate) fn finite(path: &std::path::Path, field: &str, value: f64) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Numbers far from 1 in exponent form, as written; whole numbers and short values as
+    /// they are.
+    #[test]
+    fn errors_show_huge_and_tiny_numbers_in_exponent_form() {
+        assert_eq!(readable(1e300), "1e300");
+        assert_eq!(readable(-1e-30), "-1e-30");
+        assert_eq!(
+            readable(1.234_567_890_123_456_9e23),
+            "1.2345678901234569e23"
+        );
+        assert_eq!(readable(0.25), "0.25");
+        assert_eq!(readable(-61.5), "-61.5");
+        assert_eq!(readable(u64::MAX), "18446744073709551615");
+        assert_eq!(readable("1e300 m"), "1e300 m");
+        assert_eq!(readable(f64::INFINITY), "inf");
+    }
 
     #[test]
     fn field_lines_follow_keys_indices_and_tuples_past_comments() {

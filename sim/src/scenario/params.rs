@@ -18,7 +18,7 @@ use ron::value::RawValue;
 use serde::{Deserialize, Serialize};
 
 use super::overlay::{Layer, Node, Rejected, Setting, overlay, read_value};
-use crate::error::{LoadError, read_text};
+use crate::error::{LoadError, read_text, readable};
 
 /// The parts' parameters a run is built with: one section per part, named as in the
 /// scenario's `sensors:` and in a parameter file. `Default`: each part's datasheet defaults
@@ -233,7 +233,7 @@ pub(crate) fn load(
                 } = e;
                 Rejected {
                     field: format!("{section}.{field}"),
-                    value: value.to_string(),
+                    value: readable(value),
                     allowed: allowed.to_owned(),
                 }
             })
@@ -255,7 +255,7 @@ pub(crate) fn load(
                 allowed,
             }) => Err(Rejected {
                 field: field.strip_prefix("ekf.").unwrap_or(field).to_owned(),
-                value: value.to_string(),
+                value: readable(value),
                 allowed: allowed.to_owned(),
             }),
             _ => Ok(()),

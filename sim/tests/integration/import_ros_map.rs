@@ -460,6 +460,12 @@ fn import_errors_name_the_file_line_and_value() {
             "at most the maximum value 9",
         ),
         (b"GIF89a", "map.img", "PGM (P2 or P5) or PNG"),
+        // The magic number run into the width is no P5 of width 5.
+        (
+            b"P55 5\n255\n",
+            "map.img:1:",
+            "PGM magic number: value \"P55\"",
+        ),
         // The size at its own line, not the maximum value's after it.
         (
             b"P5\n# c\n0 3\n255\n",

@@ -640,7 +640,8 @@ fn an_nlos_burst_bias_is_between_zero_and_the_longest_link() {
 }
 
 /// A UWB parameter out of its physical bounds is refused on its line with the sensor's
-/// reason: a clock offset beyond any crystal's, an EIRP a UWB transmitter cannot give.
+/// reason: a clock offset beyond any crystal's, an EIRP a UWB transmitter cannot give. A
+/// huge value is shown in exponent form.
 #[test]
 fn uwb_clock_offset_and_eirp_are_physically_bounded() {
     for (field, value) in [
@@ -648,16 +649,20 @@ fn uwb_clock_offset_and_eirp_are_physically_bounded() {
         ("clock_offset_ppm", "-0.1"),
         ("tx_eirp_dbm", "30.0"),
         ("tx_eirp_dbm", "-200.0"),
+        // Shown as written, not as 301 digits.
+        ("tx_eirp_dbm", "1e300"),
     ] {
         let text = format!(
             "Scenario(world: \"world.ron\", track: {TRACK},\n  sensors: (uwb: ({field}: {value})),\n)"
         );
         let path = write(&format!("uwb-{field}{value}"), "s.ron", &text);
         let msg = load_scenario(&path).unwrap_err().to_string();
-        let shown: f64 = value.parse().unwrap();
+        let shown = value.trim_end_matches(".0");
         assert!(
             msg.contains("s.ron:2:")
-                && msg.contains(&format!("field `sensors.uwb.{field}`: value {shown}")),
+                && msg.contains(&format!(
+                    "field `sensors.uwb.{field}`: value {shown}: allowed"
+                )),
             "{field} {value}: {msg}"
         );
     }

@@ -70,6 +70,25 @@ impl Cursor<'_> {
 /// Decodes a P2 or P5 PGM into grey levels 0–255 (scaled from its maximum value).
 pub fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<Raster, LoadError> {
     let binary = bytes.starts_with(b"P5");
+    // The magic number is two bytes and white space or a comment follows it ("P55 5" is not
+    // a P5 of width 5).
+    if bytes
+        .get(2)
+        .is_some_and(|&b| !b.is_ascii_whitespace() && b != b'#')
+    {
+        let shown: String = String::from_utf8_lossy(&bytes[..bytes.len().min(12)])
+            .split_whitespace()
+            .next()
+            .unwrap_or_default()
+            .to_owned();
+        return Err(LoadError::Line {
+            path: path.to_path_buf(),
+            line: 1,
+            message: format!(
+                "PGM magic number: value \"{shown}\"; allowed: P2 or P5, then white space"
+            ),
+        });
+    }
     let mut c = Cursor { bytes, pos: 2 };
     let width = c.number(path, "width")?;
     let width_line = c.line();

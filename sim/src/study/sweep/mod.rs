@@ -338,7 +338,7 @@ impl Checker<'_> {
             path: self.path.to_path_buf(),
             line: field_line(self.text, field),
             field: field.to_owned(),
-            value: value.to_string(),
+            value: crate::error::readable(value),
             allowed: allowed.to_owned(),
         }
     }
