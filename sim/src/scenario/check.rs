@@ -7,8 +7,8 @@ use std::path::Path;
 use super::overlay::{Origin, Setting};
 use super::{load_scenario, scenario_summary};
 use crate::error::{LoadError, first_identifier, invalid, read_text};
-use crate::site::as_built::{AsBuilt, KeepClear, Site};
-use crate::site::world::{World, load_world, world_summary};
+use crate::site::as_built::{AsBuilt, Site};
+use crate::site::world::{load_world, world_summary};
 
 /// Validates a world or scenario file (told apart by the `World(` or `Scenario(` it starts
 /// with) and returns a short human-readable summary of it, or the first error: what it
@@ -27,16 +27,7 @@ pub fn check_file(path: &Path, site: Option<u64>, all: bool) -> Result<String, L
     };
     if first_identifier(&text).as_deref() == Some("World") {
         let world = load_world(path)?;
-        let plan = World {
-            clutter: None,
-            ..world.clone()
-        };
-        let built = Site::new(
-            &plan,
-            with_site(Some(AsBuilt::default())),
-            &KeepClear::default(),
-        )
-        .map_err(|e| invalid(path, "clutter", e.count, e.to_string()))?;
+        let built = Site::without_clutter(&world, with_site(Some(AsBuilt::default())));
         let clutter = world.clutter.as_ref().map_or_else(String::new, |c| {
             format!(
                 "\n  clutter: {} objects, placed by each scenario clear of its track",

@@ -166,6 +166,21 @@ impl Site {
         as_built: Option<AsBuilt>,
         keep_clear: &KeepClear,
     ) -> Result<Self, ClutterError> {
+        let mut site = Self::without_clutter(plan, as_built);
+        if let (Some(params), Some(clutter)) = (site.as_built, &plan.clutter)
+            && params.unmapped
+        {
+            let keyed = Keyed::new(site_key(params.site_seed, &plan.name), "as built");
+            let placed = place_clutter(plan, &site.built, clutter, keyed, keep_clear)?;
+            site.built.unmapped.extend(placed);
+        }
+        Ok(site)
+    }
+
+    /// The site of `plan` built by `as_built` as [`Site::new`] builds it, but with none of
+    /// the plan's clutter placed (a world alone: its clutter is placed by each scenario,
+    /// clear of its track).
+    pub fn without_clutter(plan: &World, as_built: Option<AsBuilt>) -> Self {
         let bare = World {
             unmapped: Vec::new(),
             clutter: None,
@@ -173,12 +188,12 @@ impl Site {
             ..plan.clone()
         };
         let Some(params) = as_built else {
-            return Ok(Self {
+            return Self {
                 map: bare.clone(),
                 built: bare,
                 deviations: Vec::new(),
                 as_built: None,
-            });
+            };
         };
         let keyed = Keyed::new(site_key(params.site_seed, &plan.name), "as built");
         let mut deviations = Vec::new();
@@ -209,21 +224,16 @@ impl Site {
         let mut built = deviated(plan, &deviations);
         built.map = None;
         built.clutter = None;
-        if params.unmapped {
-            if let Some(clutter) = &plan.clutter {
-                let placed = place_clutter(plan, &built, clutter, keyed, keep_clear)?;
-                built.unmapped.extend(placed);
-            }
-        } else {
+        if !params.unmapped {
             built.unmapped.clear();
         }
         let map = plan.map.as_deref().cloned().unwrap_or(bare);
-        Ok(Self {
+        Self {
             map,
             built,
             deviations,
             as_built: Some(params),
-        })
+        }
     }
 }
 
