@@ -598,6 +598,48 @@ fn an_interrupted_run_leaves_no_partial_outputs() {
     assert_eq!(listed(), Vec::<String>::new());
 }
 
+/// A capture whose last file cannot be placed (here a folder stands at `radar_points.csv`)
+/// fails, naming it, and leaves no manifest behind: the older capture's `capture.ron` is gone
+/// before any stream is renamed, so no replay pairs its streams with this run's. It used to
+/// be written first, over the older one, beside the older `radar_points.csv`.
+#[test]
+fn a_capture_that_cannot_be_placed_leaves_no_manifest() {
+    let dir = temp_dir("capture-unplaced");
+    let samples = dir.join("s");
+    let run = || {
+        feel(&[
+            "run",
+            "scenarios/e3-straight-low.ron",
+            "--samples",
+            samples.to_str().unwrap(),
+        ])
+    };
+    assert!(run().status.success());
+    assert!(samples.join("capture.ron").is_file());
+    std::fs::remove_file(samples.join("radar_points.csv")).unwrap();
+    std::fs::create_dir_all(samples.join("radar_points.csv").join("kept")).unwrap();
+    let out = run();
+    let err = text(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("radar_points.csv"), "{err}");
+    let mut left: Vec<String> = std::fs::read_dir(&samples)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        [
+            "imu.csv",
+            "radar.csv",
+            "radar_points.csv",
+            "truth.csv",
+            "uwb.csv",
+            "uwb_ranges.csv"
+        ]
+    );
+}
+
 #[test]
 fn import_writes_a_world_check_accepts_and_bad_input_exits_2() {
     let dir = temp_dir("import");

@@ -63,7 +63,17 @@ pub fn remove_unfinished_and_exit(code: i32) -> ! {
 pub struct AtomicFile {
     path: PathBuf,
     temp: PathBuf,
-    writer: Option<BufWriter<File>>,
+    state: Stage,
+}
+
+/// Where an [`AtomicFile`] stands.
+enum Stage {
+    /// Being written.
+    Writing(BufWriter<File>),
+    /// Written to the disk in full, under its temporary name.
+    Prepared,
+    /// Renamed into place, or given up and its temporary file removed.
+    Done,
 }
 
 impl AtomicFile {
@@ -78,50 +88,79 @@ impl AtomicFile {
         Ok(Self {
             path: path.to_path_buf(),
             temp,
-            writer: Some(BufWriter::new(file)),
+            state: Stage::Writing(BufWriter::new(file)),
         })
     }
 
     /// Writes `bytes` to `path` atomically in one go.
     pub fn write_all(path: &Path, bytes: &[u8]) -> Result<(), ObserveError> {
         let mut file = Self::create(path)?;
-        file.writer()?
-            .write_all(bytes)
-            .map_err(|e| ObserveError::io(path, &e))?;
+        file.bytes(bytes)?;
         file.commit()
     }
 
-    /// The buffered writer (an error once committed).
+    /// The buffered writer (an error once prepared).
     pub fn writer(&mut self) -> Result<&mut BufWriter<File>, ObserveError> {
-        let path = self.path.clone();
-        self.writer.as_mut().ok_or_else(|| ObserveError {
-            what: path.display().to_string(),
-            message: "already committed".into(),
-        })
+        match &mut self.state {
+            Stage::Writing(writer) => Ok(writer),
+            Stage::Prepared | Stage::Done => Err(ObserveError {
+                what: self.path.display().to_string(),
+                message: "already committed".into(),
+            }),
+        }
     }
 
     /// Flushes, syncs and renames the file into place; if any of it fails, the temporary
     /// file is removed.
     pub fn commit(&mut self) -> Result<(), ObserveError> {
-        let Some(writer) = self.writer.take() else {
-            return Ok(());
+        self.prepare()?;
+        self.place()
+    }
+
+    /// Flushes and syncs the file under its temporary name, the part of a commit that can
+    /// run out of disk; if it fails, the temporary file is removed.
+    fn prepare(&mut self) -> Result<(), ObserveError> {
+        let writer = match std::mem::replace(&mut self.state, Stage::Prepared) {
+            Stage::Writing(writer) => writer,
+            done => {
+                self.state = done;
+                return Ok(());
+            }
         };
-        let placed = writer
+        let synced = writer
             .into_inner()
             .map_err(|e| ObserveError::io(&self.path, e.error()))
             .and_then(|file| {
                 file.sync_all()
                     .map_err(|e| ObserveError::io(&self.path, &e))
-            })
-            .and_then(|()| {
-                std::fs::rename(&self.temp, &self.path)
-                    .map_err(|e| ObserveError::io(&self.path, &e))
             });
-        if placed.is_err() {
-            let _ = std::fs::remove_file(&self.temp);
+        if synced.is_err() {
+            self.give_up();
         }
-        mark_unfinished(&self.temp, false);
+        synced
+    }
+
+    /// Renames the prepared file into place; if it fails, the temporary file is removed.
+    fn place(&mut self) -> Result<(), ObserveError> {
+        if !matches!(self.state, Stage::Prepared) {
+            return Ok(());
+        }
+        let placed =
+            std::fs::rename(&self.temp, &self.path).map_err(|e| ObserveError::io(&self.path, &e));
+        if placed.is_err() {
+            self.give_up();
+        } else {
+            self.state = Stage::Done;
+            mark_unfinished(&self.temp, false);
+        }
         placed
+    }
+
+    /// Removes the temporary file: nothing of it reaches `path`.
+    fn give_up(&mut self) {
+        self.state = Stage::Done;
+        let _ = std::fs::remove_file(&self.temp);
+        mark_unfinished(&self.temp, false);
     }
 
     pub(super) fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), ObserveError> {
@@ -142,9 +181,8 @@ impl AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.writer.take().is_some() {
-            let _ = std::fs::remove_file(&self.temp);
-            mark_unfinished(&self.temp, false);
+        if !matches!(self.state, Stage::Done) {
+            self.give_up();
         }
     }
 }
@@ -298,13 +336,35 @@ impl<S: StreamFiles> Observer for CaptureWriter<S> {
         self.streams.radar(t_us, truth, radar_pose, frame)
     }
 
+    /// Writes every file to the disk, then renames them into place with the manifest last,
+    /// so a full disk leaves the folder as it was.
+    /// An older capture's manifest is removed before the first rename: were one to fail, no
+    /// manifest would pair the older capture's streams with this one's.
     fn finish(&mut self) -> Result<(), ObserveError> {
-        if let Some(text) = &self.manifest {
-            AtomicFile::write_all(&self.dir.join("capture.ron"), text.as_bytes())?;
+        let manifest_path = self.dir.join("capture.ron");
+        let mut manifest = match &self.manifest {
+            Some(text) => {
+                let mut file = AtomicFile::create(&manifest_path)?;
+                file.bytes(text.as_bytes())?;
+                Some(file)
+            }
+            None => None,
+        };
+        let mut files: Vec<&mut AtomicFile> = std::iter::once(&mut self.truth)
+            .chain(self.streams.files())
+            .chain(manifest.as_mut())
+            .collect();
+        for file in &mut files {
+            file.prepare()?;
         }
-        self.truth.commit()?;
-        for file in self.streams.files() {
-            file.commit()?;
+        match std::fs::remove_file(&manifest_path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(ObserveError::io(&manifest_path, &e));
+            }
+            _ => {}
+        }
+        for file in &mut files {
+            file.place()?;
         }
         Ok(())
     }
