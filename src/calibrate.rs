@@ -42,6 +42,13 @@ pub enum CalibrateCommand {
         /// Shortest cluster time the fit uses, s (default: 20 samples or 3 DLPF time constants).
         #[arg(long, value_name = "S")]
         tau_min: Option<f64>,
+        /// Use only the samples from this log time on, s (the times the motion error and
+        /// `feel inspect` give): the still part of a log begun while the IMU was set down.
+        #[arg(long, value_name = "S")]
+        from: Option<f64>,
+        /// Use only the samples before this log time, s.
+        #[arg(long, value_name = "S")]
+        to: Option<f64>,
         /// Write the Allan plot of each log as DIR/allan-<capture>.png.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
@@ -342,6 +349,8 @@ fn analyse(command: &CalibrateCommand) -> Result<Analysed<'_>, CalibrateError> {
             captures,
             dlpf,
             tau_min,
+            from,
+            to,
             plot,
             common,
         } => {
@@ -350,9 +359,22 @@ fn analyse(command: &CalibrateCommand) -> Result<Analysed<'_>, CalibrateError> {
                     "--tau-min {t}: must be a positive number of s"
                 )));
             }
+            let (from_s, to_s) = (from.unwrap_or(0.0), to.unwrap_or(f64::INFINITY));
+            if from_s.is_nan() || to_s.is_nan() || from_s >= to_s {
+                return Err(CalibrateError::Input(format!(
+                    "--from {from_s} --to {to_s}: --from must come before --to (log times, s)"
+                )));
+            }
             let logs = captures
                 .iter()
-                .map(|p| imu_log(p))
+                .map(|p| {
+                    let log = imu_log(p)?;
+                    if from.is_some() || to.is_some() {
+                        log.window(from_s, to_s)
+                    } else {
+                        Ok(log)
+                    }
+                })
                 .collect::<Result<Vec<_>, _>>()?;
             let opts = imu::ImuOptions {
                 dlpf_cfg: *dlpf,

@@ -955,7 +955,8 @@ fn imu_capture(seconds: u64, rate_dps: f64, turn_s: (f64, f64)) -> String {
 /// `feel calibrate imu --out` into a parameter file with a hand-written `imu` section replaces
 /// the fields it determines and keeps the rest (it used to replace the whole section), and
 /// says which; a log in which the IMU moves is refused, exit 2, naming the file, the time and
-/// the change (it used to give noise figures of the motion).
+/// the change (it used to give noise figures of the motion), and its still part calibrates
+/// with `--from`/`--to`.
 #[test]
 fn calibrate_imu_keeps_the_fields_it_does_not_fit_and_refuses_a_moving_log() {
     let dir = temp_dir("calibrate-imu");
@@ -964,8 +965,8 @@ fn calibrate_imu_keeps_the_fields_it_does_not_fit_and_refuses_a_moving_log() {
     let params = dir.join("aiv.ron");
     let hand = "// my AIV, by hand\n(\n    imu: (\n        // our mount\n        accel_range: G4,\n        accel_noise_ug_rthz: 450.0,\n        gyro_g_sensitivity_dps_per_g: 0.2,\n    ),\n    uwb: (sigma_los_m: 0.1),\n)\n";
     std::fs::write(&params, hand).unwrap();
-    let calibrate = |capture: &Path| {
-        feel(&[
+    let calibrate = |capture: &Path, window: &[&str]| {
+        let mut args = vec![
             "calibrate",
             "imu",
             capture.to_str().unwrap(),
@@ -973,9 +974,11 @@ fn calibrate_imu_keeps_the_fields_it_does_not_fit_and_refuses_a_moving_log() {
             "5",
             "--out",
             params.to_str().unwrap(),
-        ])
+        ];
+        args.extend(window);
+        feel(&args)
     };
-    let out = calibrate(&still);
+    let out = calibrate(&still, &[]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let stdout = text(&out.stdout);
     assert!(
@@ -1001,16 +1004,36 @@ fn calibrate_imu_keeps_the_fields_it_does_not_fit_and_refuses_a_moving_log() {
     // A quarter turn at 30 °/s from 60 s to 63 s: exit 2, the file left as it was.
     let moving = dir.join("turned.csv");
     std::fs::write(&moving, imu_capture(120, 30.0, (60.0, 63.0))).unwrap();
-    let out = calibrate(&moving);
+    let out = calibrate(&moving, &[]);
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
         err.contains("turned.csv: the IMU moves between t = 60.0")
             && err.contains("the mean of gz over 1 s changes by")
-            && err.contains("more than the 0.141 °/s"),
+            && err.contains("more than the 0.141 °/s")
+            && err.contains("with --from and --to"),
         "{err}"
     );
     assert_eq!(std::fs::read_to_string(&params).unwrap(), file);
+
+    // Its still first minute calibrates; a window without samples, or backwards, is refused.
+    let out = calibrate(&moving, &["--to", "59"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for (window, why) in [
+        (
+            ["--from", "500"],
+            "turned.csv: no samples from t = 500 s on (the log runs from t = 0.00 s to 119.99 s)",
+        ),
+        (
+            ["--to", "0"],
+            "--from 0 --to 0: --from must come before --to",
+        ),
+    ] {
+        let out = calibrate(&moving, &window);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(why), "{err}");
+    }
 }
 
 /// `feel anchors` on a small room: the maps, the CSV and a world copy that `feel check`

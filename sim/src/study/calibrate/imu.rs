@@ -74,6 +74,37 @@ pub struct ImuLog {
     pub samples: Vec<ImuSample>,
 }
 
+impl ImuLog {
+    /// The log cut to the samples at log times from `from_s` (inclusive) to `to_s`
+    /// (exclusive), s, as the motion error and `feel inspect` give them: the still part of a
+    /// log in which the IMU was picked up or set down. An error when none is left.
+    pub fn window(mut self, from_s: f64, to_s: f64) -> Result<Self, CalibrateError> {
+        let span = match (self.samples.first(), self.samples.last()) {
+            (Some(a), Some(b)) => format!(
+                "the log runs from t = {:.2} s to {:.2} s",
+                a.t_us as f64 * 1e-6,
+                b.t_us as f64 * 1e-6
+            ),
+            _ => "the log has no samples".to_owned(),
+        };
+        self.samples.retain(|s| {
+            let t = s.t_us as f64 * 1e-6;
+            (from_s..to_s).contains(&t)
+        });
+        if self.samples.is_empty() {
+            return Err(CalibrateError::Unusable {
+                file: self.file,
+                why: if to_s.is_finite() {
+                    format!("no samples from t = {from_s} s to {to_s} s ({span})")
+                } else {
+                    format!("no samples from t = {from_s} s on ({span})")
+                },
+            });
+        }
+        Ok(self)
+    }
+}
+
 /// Analyses every axis of every log; the calibration maps accel x, y and gyro z.
 pub fn calibrate(logs: &[ImuLog], opts: ImuOptions) -> Result<Calibration, CalibrateError> {
     let (accel_bw, gyro_bw) = dlpf_bandwidth_hz(opts.dlpf_cfg).ok_or_else(|| {
@@ -231,8 +262,8 @@ impl Moving {
             "the IMU moves between t = {:.2} s and {:.2} s: the mean of {} over 1 s changes by \
              {:.3} {unit} from one second to the next at t = {:.2} s, more than the {:.3} {unit} \
              a part at rest stays within ({MOTION_SIGMAS:.0}× the σ of that change for the \
-             datasheet's {density}); the calibration needs the IMU at rest: cut the log to a \
-             still part",
+             datasheet's {density}); the calibration needs the IMU at rest: give the still part \
+             with --from and --to (s)",
             self.from_s,
             self.to_s,
             self.axis,
