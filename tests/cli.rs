@@ -598,6 +598,31 @@ fn an_interrupted_run_leaves_no_partial_outputs() {
     assert_eq!(listed(), Vec::<String>::new());
 }
 
+/// What a killed run left of an output (its temporary file, named with a process id that no
+/// longer runs) is removed by the next run writing it; a live process's stays.
+#[test]
+#[cfg(target_os = "linux")]
+fn a_killed_runs_temporary_file_goes_with_the_next_run() {
+    let dir = temp_dir("stale-temp");
+    // Above Linux's largest process id (2²², PID_MAX_LIMIT): no such process.
+    let stale = dir.join(".t.csv.tmp4999999");
+    let live = dir.join(format!(".t.csv.tmp{}", std::process::id()));
+    for f in [&stale, &live] {
+        std::fs::write(f, "t_s,x_true_m\n0.000,1.5").unwrap();
+    }
+    let trace = dir.join("t.csv");
+    let out = feel(&[
+        "run",
+        "scenarios/e3-straight-low.ron",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(trace.is_file());
+    assert!(!stale.exists(), "the killed run's temporary file stayed");
+    assert!(live.exists(), "a live process's temporary file was removed");
+}
+
 /// A capture whose last file cannot be placed (here a folder stands at `radar_points.csv`)
 /// fails, naming it, and leaves no manifest behind: the older capture's `capture.ron` is gone
 /// before any stream is renamed, so no replay pairs its streams with this run's. It used to

@@ -24,11 +24,56 @@ static UNFINISHED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::n
 
 /// The temporary name an output `path` is written under until it is complete: beside it,
 /// hidden, marked with the process id (`.trace.csv.tmp1234`).
-pub fn temp_beside(path: &Path) -> PathBuf {
+fn temp_beside(path: &Path) -> PathBuf {
+    path.with_file_name(format!("{}{}", temp_prefix(path), std::process::id()))
+}
+
+/// The start of the temporary names of `path` (`.trace.csv.tmp`).
+fn temp_prefix(path: &Path) -> String {
     let name = path
         .file_name()
         .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
+    format!(".{name}.tmp")
+}
+
+/// Starts an output at `path`: removes what killed runs left of it (see
+/// [`remove_stale_temps`]), then lists its temporary name as unfinished and returns it.
+pub(crate) fn begin_temp(path: &Path) -> PathBuf {
+    remove_stale_temps(path);
+    let temp = temp_beside(path);
+    mark_unfinished(&temp, true);
+    temp
+}
+
+/// Removes the temporary files of `path` whose process no longer runs: what a run killed
+/// without the chance to clean up (SIGKILL, a power cut) left. A live process's, another
+/// run writing the same output now, stays. Where processes cannot be looked up (no
+/// `/proc`), nothing is removed.
+fn remove_stale_temps(path: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = temp_prefix(path);
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let pid = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(&prefix))
+            .and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// Notes `temp` as an output being written (`true`) or done with (`false`).
@@ -79,8 +124,7 @@ enum Stage {
 impl AtomicFile {
     /// Starts writing `path` (its folder must exist).
     pub fn create(path: &Path) -> Result<Self, ObserveError> {
-        let temp = temp_beside(path);
-        mark_unfinished(&temp, true);
+        let temp = begin_temp(path);
         let file = File::create(&temp).map_err(|e| {
             mark_unfinished(&temp, false);
             ObserveError::io(path, &e)

@@ -16,7 +16,7 @@ use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use crate::io::output::{mark_unfinished, temp_beside};
+use crate::io::output::{begin_temp, mark_unfinished};
 use feel_sensors::{GroundTruth, Material, Moving, MovingShape, Scene};
 use nalgebra::{Matrix2, Point2, Vector2};
 use rerun::blueprint::{
@@ -466,7 +466,7 @@ fn snr_radius(snr_db: f64) -> f32 {
     (r0 + (r1 - r0) * s) as f32
 }
 
-/// A recording file written under a temporary name ([`temp_beside`]) and renamed to its
+/// A recording file written under a temporary name ([`begin_temp`]) and renamed to its
 /// destination once flushed, so an interrupted or failed run never leaves half a recording
 /// there (nor replaces a whole one); dropped unplaced, the temporary file is removed.
 struct Placing {
@@ -476,8 +476,7 @@ struct Placing {
 
 impl Placing {
     fn new(path: &Path) -> Self {
-        let temp = temp_beside(path);
-        mark_unfinished(&temp, true);
+        let temp = begin_temp(path);
         Self {
             temp,
             path: path.to_path_buf(),
