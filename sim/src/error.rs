@@ -1,6 +1,7 @@
 //! Errors of loading world and scenario files ([`LoadError`]) and of building the physics
 //! ([`SimError`]). Both are values, never panics; their `Display` is what `feel check` prints.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Why a world or scenario file, or a plan to import, could not be loaded. Every variant
@@ -159,6 +160,16 @@ pub(crate) fn parse_ron<'a, T: serde::Deserialize<'a>>(
         .map_err(|e| {
             let (line, column) = (e.span.start.line, e.span.start.col);
             let mut message = e.code.to_string();
+            if let ron::Error::NoSuchStructField {
+                expected, found, ..
+            }
+            | ron::Error::NoSuchEnumVariant {
+                expected, found, ..
+            } = &e.code
+                && let Some(near) = nearest_name(found, expected.iter().copied())
+            {
+                let _ = write!(message, "; did you mean `{near}`?");
+            }
             if !message.contains("field")
                 && let Some((field, value)) = field_before(text, line, column)
             {
@@ -265,6 +276,56 @@ pub(crate) fn first_identifier(text: &str) -> Option<String> {
         .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
         .collect();
     (!ident.is_empty()).then_some(ident)
+}
+
+/// The name in `allowed` that `given` most likely misspells, for an error's "did you mean":
+/// the nearest by edit distance (insertions, deletions, substitutions and swaps of two
+/// neighbours, Damerau–Levenshtein's optimal string alignment), if it is at most a third of
+/// the longer name's length (at least 1), and the only one that near.
+pub(crate) fn nearest_name<'a>(
+    given: &str,
+    allowed: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let mut best: Option<(usize, &str)> = None;
+    let mut tied = false;
+    for name in allowed {
+        let d = edit_distance(given, name);
+        if d > (given.chars().count().max(name.chars().count()) / 3).max(1) {
+            continue;
+        }
+        match best {
+            Some((b, _)) if d > b => {}
+            Some((b, _)) if d == b => tied = true,
+            _ => (best, tied) = (Some((d, name)), false),
+        }
+    }
+    best.filter(|_| !tied).map(|(_, name)| name)
+}
+
+/// Optimal-string-alignment distance between `a` and `b`, in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    // Rows i − 2, i − 1 and i of the table of distances between prefixes.
+    let mut rows = [
+        Vec::new(),
+        Vec::new(),
+        (0..=b.len()).collect::<Vec<usize>>(),
+    ];
+    for i in 1..=a.len() {
+        rows.rotate_left(1);
+        let mut row = vec![i; b.len() + 1];
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            row[j] = (rows[1][j] + 1)
+                .min(row[j - 1] + 1)
+                .min(rows[1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                row[j] = row[j].min(rows[0][j - 2] + 1);
+            }
+        }
+        rows[2] = row;
+    }
+    rows[2][b.len()]
 }
 
 /// `value` as an error shows it: its text, but a number whose decimal form runs past 17
@@ -503,6 +564,26 @@ pub(crate) fn finite(path: &std::path::Path, field: &str, value: f64) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A misspelt name's nearest allowed one, by edit distance; none when nothing is near,
+    /// or two are as near.
+    #[test]
+    fn a_misspelt_name_suggests_the_nearest_allowed_one() {
+        let fields = ["name", "world", "speed_kmh", "seed", "laps"];
+        assert_eq!(nearest_name("sped_kmh", fields), Some("speed_kmh"));
+        assert_eq!(nearest_name("speed_khm", fields), Some("speed_kmh")); // a swap: 1
+        assert_eq!(nearest_name("wrold", fields), Some("world"));
+        assert_eq!(
+            nearest_name("sigma_los", ["sigma_los_m", "quantum_m"]),
+            Some("sigma_los_m")
+        );
+        assert_eq!(nearest_name("colour", fields), None);
+        assert_eq!(nearest_name("sed", fields), Some("seed"));
+        assert_eq!(nearest_name("bat", ["cat", "hat"]), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("ca", "abc"), 3); // optimal string alignment, not 2
+        assert_eq!(edit_distance("", "abc"), 3);
+    }
 
     /// Numbers far from 1 in exponent form, as written; whole numbers and short values as
     /// they are.

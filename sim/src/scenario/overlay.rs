@@ -17,7 +17,7 @@ use ron::value::RawValue;
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 
-use crate::error::LoadError;
+use crate::error::{LoadError, nearest_name};
 
 /// Where an effective parameter value came from.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -254,10 +254,12 @@ impl<'a> Merged<'a> {
                     let Some((_, slot)) = slots.iter_mut().find(|(k, _)| k == key) else {
                         let known: Vec<String> =
                             slots.iter().map(|(k, _)| format!("`{k}`")).collect();
+                        let near = nearest_name(key, slots.iter().map(|(k, _)| *k))
+                            .map_or_else(String::new, |n| format!(" (did you mean `{n}`?)"));
                         return Err(layer.error(
                             key,
                             &path,
-                            format_args!("unknown field; allowed: {}", known.join(", ")),
+                            format_args!("unknown field{near}; allowed: {}", known.join(", ")),
                         ));
                     };
                     slot.apply(value, &path, index, layer)?;

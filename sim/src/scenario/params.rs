@@ -477,7 +477,8 @@ mod tests {
         let unknown = msg(Some("(uwb: (sigma_los: 0.2))"), None);
         assert!(
             unknown.starts_with(
-                "s.ron:2:17: field `sensors.uwb.sigma_los`: unknown field; allowed: `sigma_los_m`,"
+                "s.ron:2:17: field `sensors.uwb.sigma_los`: unknown field (did you mean \
+                 `sigma_los_m`?); allowed: `sigma_los_m`,"
             ),
             "{unknown}"
         );

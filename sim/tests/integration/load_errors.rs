@@ -687,3 +687,23 @@ fn a_lap_shorter_than_the_vehicle_is_an_error() {
     // 2·0.1 + 2π·0.02 = 0.326 m.
     assert!(load_scenario(&write("short-race", "s.ron", &race(0.1, 0.02))).is_ok());
 }
+
+/// A misspelt field or name is answered with the one it most likely meant, after the list of
+/// those allowed; a name near none of them gets the list alone.
+#[test]
+fn a_misspelt_field_or_name_suggests_the_nearest() {
+    for (i, (fields, near)) in [
+        ("sped_kmh: 4.0", Some("speed_kmh")),
+        ("estimators: [Feel, ImuUbw]", Some("ImuUwb")),
+        ("colour: 4.0", None),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let msg = scenario_error(&format!("near-{i}"), fields);
+        match near {
+            Some(n) => assert!(msg.ends_with(&format!("; did you mean `{n}`?")), "{msg}"),
+            None => assert!(!msg.contains("did you mean"), "{msg}"),
+        }
+    }
+}
