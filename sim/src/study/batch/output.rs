@@ -180,8 +180,8 @@ fn opt(x: Option<f64>) -> String {
 
 fn summary_csv(path: &Path, groups: &[Group<'_>]) -> Result<String, BatchError> {
     let rows = groups.iter().map(|g| {
-        let (rl, rh) = g.rmse.ci95().unzip();
-        let (sl, sh) = g.sensing.ci95().unzip();
+        let (rl, rh) = g.rmse.ci95_of_non_negative().unzip();
+        let (sl, sh) = g.sensing.ci95_of_non_negative().unzip();
         vec![
             g.scenario.to_string(),
             g.estimator.to_string(),
@@ -206,7 +206,8 @@ fn summary_md(groups: &[Group<'_>], runs: usize) -> String {
         "{runs} runs. Per scenario and estimator: mean, sample standard deviation and the 95 % \
          confidence interval of the mean (Student t, n − 1 degrees of freedom) of the position \
          RMSE and of the sensing energy (IMU + UWB + radar; the same for every estimator of a \
-         run). \"–\" where n = 1.\n"
+         run). Neither can be negative: an interval reaching below 0 starts at 0. \"–\" where \
+         n = 1.\n"
     );
     md.push_str(
         "| scenario | estimator | n | RMSE mean (cm) | RMSE std (cm) | RMSE 95 % CI (cm) \
@@ -217,7 +218,7 @@ fn summary_md(groups: &[Group<'_>], runs: usize) -> String {
         x.map_or_else(|| "–".to_string(), |x| format!("{:.digits$}", x * scale))
     };
     let interval = |s: &Stats, scale: f64, digits: usize| {
-        s.ci95().map_or_else(
+        s.ci95_of_non_negative().map_or_else(
             || "–".to_string(),
             |(lo, hi)| format!("{:.digits$} – {:.digits$}", lo * scale, hi * scale),
         )

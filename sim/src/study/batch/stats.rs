@@ -56,6 +56,13 @@ impl Stats {
     pub fn ci95(&self) -> Option<(f64, f64)> {
         self.ci95_half_width.map(|h| (self.mean - h, self.mean + h))
     }
+
+    /// [`Stats::ci95`] for a quantity that cannot be negative (an RMSE, an energy): the part
+    /// of the interval below 0 cut off. The mean lies in [0, ∞), so the cut interval covers
+    /// it whenever the whole one does: still at least 95 %.
+    pub fn ci95_of_non_negative(&self) -> Option<(f64, f64)> {
+        self.ci95().map(|(low, high)| (low.max(0.0), high))
+    }
 }
 
 /// The two-sided Student t critical value: the t with P(|T| < t) = `confidence` for `df`
@@ -174,6 +181,21 @@ mod tests {
         assert!((s.std.unwrap() - 2.138_090).abs() < 1e-6);
         let (lo, hi) = s.ci95().unwrap();
         assert!((hi - lo - 2.0 * 1.7878).abs() < 2e-3, "{lo} {hi}");
+    }
+
+    /// Two RMSEs of 1 and 20 cm: mean 10.5 cm, s = 13.435 cm, t(0.975, 1) = 12.706 ⇒
+    /// half-width 120.71 cm, an interval from −110.2 cm, which the non-negative one starts at 0.
+    #[test]
+    fn an_interval_of_a_non_negative_quantity_stops_at_zero() {
+        let s = Stats::of(&[0.01, 0.20]).unwrap();
+        let (lo, hi) = s.ci95().unwrap();
+        assert!(
+            (lo + 1.1021).abs() < 1e-3 && (hi - 1.3121).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        assert_eq!(s.ci95_of_non_negative(), Some((0.0, hi)));
+        let tight = Stats::of(&[0.10, 0.11]).unwrap();
+        assert_eq!(tight.ci95_of_non_negative(), tight.ci95());
     }
 
     #[test]
