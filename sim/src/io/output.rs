@@ -25,39 +25,52 @@ static UNFINISHED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::n
 /// The temporary name an output `path` is written under until it is complete: beside it,
 /// hidden, marked with the process id (`.trace.csv.tmp1234`).
 fn temp_beside(path: &Path) -> PathBuf {
-    path.with_file_name(format!("{}{}", temp_prefix(path), std::process::id()))
-}
-
-/// The start of the temporary names of `path` (`.trace.csv.tmp`).
-fn temp_prefix(path: &Path) -> String {
     let name = path
         .file_name()
         .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    format!(".{name}.tmp")
+    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
 }
 
-/// Starts an output at `path`: removes what killed runs left of it (see
-/// [`remove_stale_temps`]), then lists its temporary name as unfinished and returns it.
+/// Starts an output at `path`: removes what killed runs left in its folder, the first time
+/// this process writes there (see [`remove_stale_temps`]), then lists its temporary name as
+/// unfinished and returns it.
 pub(crate) fn begin_temp(path: &Path) -> PathBuf {
-    remove_stale_temps(path);
+    let dir = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir,
+        _ => Path::new("."),
+    };
+    let swept = SWEPT
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .iter()
+        .any(|d| d == dir);
+    if !swept {
+        remove_stale_temps(dir);
+    }
     let temp = temp_beside(path);
     mark_unfinished(&temp, true);
     temp
 }
 
-/// Removes the temporary files of `path` whose process no longer runs: what a run killed
-/// without the chance to clean up (SIGKILL, a power cut) left. A live process's, another
-/// run writing the same output now, stays. Where processes cannot be looked up (no
-/// `/proc`), nothing is removed.
-fn remove_stale_temps(path: &Path) {
+/// The folders [`remove_stale_temps`] has swept in this process.
+static SWEPT: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Removes the temporary files in `dir` (`.NAME.tmpPID`, see [`temp_beside`]) whose process
+/// no longer runs: what a run killed without the chance to clean up (SIGKILL, a power cut)
+/// left. A live process's (another run writing there now) stays. Where processes cannot be
+/// looked up (no `/proc`), nothing is removed.
+pub(crate) fn remove_stale_temps(dir: &Path) {
     if !Path::new("/proc/self").exists() {
         return;
     }
-    let prefix = temp_prefix(path);
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
+    {
+        let mut swept = SWEPT
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !swept.iter().any(|d| d == dir) {
+            swept.push(dir.to_path_buf());
+        }
+    }
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
@@ -65,8 +78,10 @@ fn remove_stale_temps(path: &Path) {
         let name = entry.file_name();
         let pid = name
             .to_str()
-            .and_then(|n| n.strip_prefix(&prefix))
-            .and_then(|p| p.parse::<u32>().ok());
+            .and_then(|n| n.strip_prefix('.'))
+            .and_then(|n| n.rsplit_once(".tmp"))
+            .filter(|(stem, _)| !stem.is_empty())
+            .and_then(|(_, pid)| pid.parse::<u32>().ok());
         if let Some(pid) = pid
             && pid != std::process::id()
             && !Path::new(&format!("/proc/{pid}")).exists()

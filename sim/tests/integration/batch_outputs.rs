@@ -395,7 +395,8 @@ fn resume_runs_only_unfinished_jobs_and_matches_an_uninterrupted_batch() {
     );
     let partial = dir
         .join("jobs")
-        .join(".e1-straight-high__00003.json.4242.tmp");
+        // Above Linux's largest process id (2²²): a process that no longer runs.
+        .join(".e1-straight-high__00003.json.tmp4999999");
     fs::write(&partial, "{\"version\": 1, \"job\": {\"scen").unwrap();
     let done_before = fs::read(dir.join("jobs").join("e2-race-low__00001.json")).unwrap();
 
@@ -420,7 +421,10 @@ fn resume_runs_only_unfinished_jobs_and_matches_an_uninterrupted_batch() {
     };
     assert_eq!(calls.load(Ordering::Relaxed), 4);
     assert!(resumed.iter().all(|(_, i)| *i >= 3), "{resumed:?}");
-    assert!(!partial.exists(), "stale temporary file left behind");
+    // Told stale by its process id, where /proc shows which run.
+    if cfg!(target_os = "linux") {
+        assert!(!partial.exists(), "stale temporary file left behind");
+    }
     // A finished job is not rewritten.
     assert_eq!(
         fs::read(dir.join("jobs").join("e2-race-low__00001.json")).unwrap(),

@@ -764,7 +764,8 @@ where
             });
         }
     }
-    store::remove_stale_temporaries(&jobs_dir)?;
+    // What a killed batch left half-written: those jobs never finished.
+    crate::io::output::remove_stale_temps(&jobs_dir);
     // The first write into the directory: failing here means it is not writable.
     store::write_atomic(&plan_path, &store::to_json(&plan, &plan_path)?).map_err(|e| match e {
         BatchError::Write { source, .. } => BatchError::OutDir {

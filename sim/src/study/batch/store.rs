@@ -4,12 +4,12 @@
 
 use std::fmt::Write as _;
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use super::{BatchError, JobId, Shard, Study};
+use crate::io::output::AtomicFile;
 use crate::run::summary::RunSummary;
 
 /// Version of the job and plan file formats; a file of another version is rejected.
@@ -20,9 +20,6 @@ pub(super) const JOBS_DIR: &str = "jobs";
 
 /// File name of the plan in the output directory.
 pub(super) const PLAN_FILE: &str = "batch.json";
-
-/// Suffix of temporary files; a job file is only ever complete under its final name.
-const TMP_SUFFIX: &str = ".tmp";
 
 /// `DIR/jobs/<scenario>__<index>.json`: one finished job.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,35 +100,13 @@ pub(super) fn create_dirs(dir: &Path) -> Result<PathBuf, BatchError> {
     Ok(jobs)
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it (named with the process
-/// id), flushed to disk, then renamed over `path`.
+/// Writes `bytes` to `path` atomically, as every output is ([`AtomicFile::write_all`]): a
+/// temporary file beside it, synced to the disk, then renamed over `path`.
 pub(super) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BatchError> {
-    let io = |source| BatchError::Write {
+    AtomicFile::write_all(path, bytes).map_err(|e| BatchError::Write {
         path: path.to_path_buf(),
-        source,
-    };
-    let file_name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{file_name}.{}{TMP_SUFFIX}", std::process::id()));
-    let mut file = fs::File::create(&tmp).map_err(io)?;
-    file.write_all(bytes).map_err(io)?;
-    file.sync_all().map_err(io)?;
-    drop(file);
-    fs::rename(&tmp, path).map_err(io)
-}
-
-/// Removes temporary files left in `jobs_dir` by a killed process: their jobs never finished.
-pub(super) fn remove_stale_temporaries(jobs_dir: &Path) -> Result<(), BatchError> {
-    for entry in read_dir(jobs_dir)? {
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        if name.starts_with('.') && name.ends_with(TMP_SUFFIX) {
-            let path = entry.path();
-            fs::remove_file(&path).map_err(|source| BatchError::Write { path, source })?;
-        }
-    }
-    Ok(())
+        source: std::io::Error::other(e.message),
+    })
 }
 
 /// The complete job files (`*.json`, not temporaries) in `jobs_dir`, sorted by file name.
