@@ -159,17 +159,7 @@ pub(crate) fn parse_ron<'a, T: serde::Deserialize<'a>>(
         .from_str(text)
         .map_err(|e| {
             let (line, column) = (e.span.start.line, e.span.start.col);
-            let mut message = e.code.to_string();
-            if let ron::Error::NoSuchStructField {
-                expected, found, ..
-            }
-            | ron::Error::NoSuchEnumVariant {
-                expected, found, ..
-            } = &e.code
-                && let Some(near) = nearest_name(found, expected.iter().copied())
-            {
-                let _ = write!(message, "; did you mean `{near}`?");
-            }
+            let mut message = ron_reason(&e.code);
             if !message.contains("field")
                 && let Some((field, value)) = field_before(text, line, column)
             {
@@ -276,6 +266,23 @@ pub(crate) fn first_identifier(text: &str) -> Option<String> {
         .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
         .collect();
     (!ident.is_empty()).then_some(ident)
+}
+
+/// The RON parser's reason, with the name an unknown field or variant most likely misspells
+/// ("did you mean `speed_kmh`?", see [`nearest_name`]).
+pub(crate) fn ron_reason(code: &ron::Error) -> String {
+    let mut message = code.to_string();
+    if let ron::Error::NoSuchStructField {
+        expected, found, ..
+    }
+    | ron::Error::NoSuchEnumVariant {
+        expected, found, ..
+    } = code
+        && let Some(near) = nearest_name(found, expected.iter().copied())
+    {
+        let _ = write!(message, "; did you mean `{near}`?");
+    }
+    message
 }
 
 /// The name in `allowed` that `given` most likely misspells, for an error's "did you mean":

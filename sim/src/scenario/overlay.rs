@@ -17,7 +17,7 @@ use ron::value::RawValue;
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{LoadError, nearest_name};
+use crate::error::{LoadError, nearest_name, ron_reason};
 
 /// Where an effective parameter value came from.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -73,7 +73,7 @@ fn options() -> ron::Options {
 
 /// The value `text` (a RON value as written) as a `T`, or the parser's reason.
 pub(crate) fn read_value<T: for<'de> Deserialize<'de>>(text: &str) -> Result<T, String> {
-    options().from_str(text).map_err(|e| e.code.to_string())
+    options().from_str(text).map_err(|e| ron_reason(&e.code))
 }
 
 /// A RON value as written: its text (borrowed from the file) and, when it is a struct of named
@@ -374,13 +374,17 @@ where
                 text,
                 layer: Some(i),
                 ..
-            }) => layers[*i].error(text, field, format_args!("value {text}: {}", e.code)),
+            }) => layers[*i].error(
+                text,
+                field,
+                format_args!("value {text}: {}", ron_reason(&e.code)),
+            ),
             _ => LoadError::Invalid {
                 path: scenario.to_path_buf(),
                 line: None,
                 field: root.to_owned(),
                 value: text.clone(),
-                allowed: e.code.to_string(),
+                allowed: ron_reason(&e.code),
             },
         }
     })?;

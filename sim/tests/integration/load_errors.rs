@@ -695,6 +695,10 @@ fn a_misspelt_field_or_name_suggests_the_nearest() {
     for (i, (fields, near)) in [
         ("sped_kmh: 4.0", Some("speed_kmh")),
         ("estimators: [Feel, ImuUbw]", Some("ImuUwb")),
+        // Inside a parameter override, read by its own parser.
+        ("sensors: (uwb: (prf: Mhz65))", Some("Mhz64")),
+        // 46 is as near 16 as 64: no guess.
+        ("sensors: (uwb: (prf: Mhz46))", None),
         ("colour: 4.0", None),
     ]
     .into_iter()

@@ -106,7 +106,7 @@ impl Survey {
                 path.display(),
                 e.span.start.line,
                 e.span.start.col,
-                e.code
+                crate::error::ron_reason(&e.code)
             ))
         })
     }
