@@ -230,13 +230,12 @@ where
     T: Fn(&Scenario) -> Result<(RunSummary, Vec<TracePoint>), String>,
 {
     if seeds == 0 {
-        return Err(SweepError::Invalid {
-            path: out_dir.to_path_buf(),
-            line: None,
-            field: "--seeds".into(),
-            value: "0".into(),
-            allowed: "allowed: at least 1 run per scenario".into(),
-        });
+        return Err(SweepError::File(Box::new(crate::error::invalid(
+            out_dir,
+            "--seeds",
+            0,
+            "allowed: at least 1 run per scenario",
+        ))));
     }
     // The matrix, then the ASA demo with ASA and at fixed maximum rates, in one parallel pass.
     let bases: Vec<Scenario> = MATRIX

@@ -46,7 +46,8 @@ pub use characterize::{
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// The sweep file could not be read or parsed (file:line:column and the parser's message,
-    /// which names an unknown field and lists the allowed ones).
+    /// which names an unknown field and lists the allowed ones), or a value in it (or an
+    /// option) is out of range.
     #[error(transparent)]
     File(Box<LoadError>),
     /// A scenario the sweep names could not be loaded.
@@ -58,20 +59,6 @@ pub enum SweepError {
         field: String,
         /// The scenario loader's error (names the scenario file).
         source: Box<LoadError>,
-    },
-    /// A value parsed but is out of range.
-    #[error("{}{}: field `{field}`: value {value}: {allowed}", path.display(), line.map_or_else(String::new, |l| format!(":{l}")))]
-    Invalid {
-        /// The sweep file.
-        path: PathBuf,
-        /// Line of the field in the file, 1-based, where it could be found.
-        line: Option<usize>,
-        /// Field path, e.g. `asa.radar.gamma_hz[2]`.
-        field: String,
-        /// The bad value.
-        value: String,
-        /// What is allowed.
-        allowed: String,
     },
     /// A run failed or returned an unusable summary.
     #[error("{what}: {error}")]
@@ -135,10 +122,7 @@ impl SweepError {
     /// Whether the input (file, arguments, directories) is at fault: the CLI's exit status 2.
     pub fn is_bad_input(&self) -> bool {
         match self {
-            Self::File(_)
-            | Self::Invalid { .. }
-            | Self::Scenario { .. }
-            | Self::StudyChanged { .. } => true,
+            Self::File(_) | Self::Scenario { .. } | Self::StudyChanged { .. } => true,
             Self::Store(e) => e.is_bad_input(),
             _ => false,
         }
@@ -334,13 +318,9 @@ impl Checker<'_> {
         value: impl std::fmt::Display,
         allowed: &str,
     ) -> SweepError {
-        SweepError::Invalid {
-            path: self.path.to_path_buf(),
-            line: field_line(self.text, field),
-            field: field.to_owned(),
-            value: crate::error::readable(value),
-            allowed: allowed.to_owned(),
-        }
+        SweepError::File(Box::new(
+            crate::error::invalid(self.path, field, value, allowed).located(self.path, self.text),
+        ))
     }
 
     /// Each value finite, > 0, at least `min` and at most `max`; at least one value.
@@ -400,38 +380,11 @@ impl Checker<'_> {
     }
 }
 
-/// The 1-based line of `field` (`a.b.c[i]`) in RON `text`: each key found after the previous
-/// one as `key:` outside `//` comments. `None` if a key is not found.
-fn field_line(text: &str, field: &str) -> Option<usize> {
-    let mut from = 0;
-    let mut at = None;
-    for key in field.split('.') {
-        let key = key.split('[').next().unwrap_or(key);
-        let mut search = from;
-        loop {
-            let found = search + text.get(search..)?.find(key)?;
-            let end = found + key.len();
-            let before = text[..found].chars().next_back();
-            let word_start = before.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
-            let line_start = text[..found].rfind('\n').map_or(0, |i| i + 1);
-            let commented = text[line_start..found].contains("//");
-            let colon = text[end..].trim_start().starts_with(':');
-            if word_start && colon && !commented {
-                from = end;
-                at = Some(found);
-                break;
-            }
-            search = end;
-        }
-    }
-    at.map(|i| text[..i].matches('\n').count() + 1)
-}
-
 /// Loads and validates a sweep file and the scenarios it names.
 pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
     let text = read_text(path).map_err(|e| SweepError::File(Box::new(e)))?;
     if crate::error::first_identifier(&text).as_deref() == Some("Characterize") {
-        return Err(SweepError::Invalid {
+        return Err(SweepError::File(Box::new(LoadError::Invalid {
             path: path.to_path_buf(),
             line: Some(1),
             field: "Characterize".into(),
@@ -439,7 +392,7 @@ pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
             allowed: "allowed here: a `Sweep(...)` file; run a `Characterize(...)` file with \
                       `feel sweep --characterize FILE`"
                 .into(),
-        });
+        })));
     }
     let file: SweepFile = parse_ron(path, &text).map_err(|e| SweepError::File(Box::new(e)))?;
     let check = Checker { path, text: &text };
@@ -1314,7 +1267,9 @@ pub fn report_text(spec: &SweepSpec, report: &SweepReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::field_line;
 
+    /// A sweep's fields are found by the loaders' one line finder.
     #[test]
     fn field_line_finds_nested_keys_outside_comments() {
         let text = "Sweep(\n  // radar: (gamma_hz: [1.0])\n  asa: (\n    uwb: (gamma_hz: [7.0]),\n    radar: (\n      gamma_hz: [16.0, 500.0],\n    ),\n  ),\n)\n";
