@@ -319,6 +319,18 @@ fn bad_values_name_field_line_and_value() {
     assert!(text.contains("500"), "{text}");
     assert!(text.contains("130"), "the allowed maximum: {text}");
 
+    // A period has no upper bound, and the message names none (it used to print f64::MAX in
+    // 309 digits).
+    let (_, err) = load_error(
+        "bad-period",
+        "    seeds: 2,\n    asa: (period_s: [0.5, -1.0]),\n    budget: (rmse_m: 0.1),\n",
+    );
+    assert!(
+        err.to_string()
+            .ends_with("field `asa.period_s[1]`: value -1: allowed: a number > 0, s"),
+        "{err}"
+    );
+
     for (name, body, field) in [
         (
             "zero-seeds",

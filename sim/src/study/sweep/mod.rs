@@ -336,10 +336,11 @@ impl Checker<'_> {
         }
         for (i, &v) in values.iter().enumerate() {
             if !(v.is_finite() && v > 0.0 && v >= min && v <= max) {
-                let allowed = if min > 0.0 {
-                    format!("allowed: {min} to {max} {unit}")
-                } else {
-                    format!("allowed: a number > 0 and ≤ {max} {unit}")
+                let allowed = match (min > 0.0, max < f64::MAX) {
+                    (true, true) => format!("allowed: {min} to {max} {unit}"),
+                    (true, false) => format!("allowed: at least {min} {unit}"),
+                    (false, true) => format!("allowed: a number > 0 and ≤ {max} {unit}"),
+                    (false, false) => format!("allowed: a number > 0, {unit}"),
                 };
                 return Err(self.invalid(&format!("{field}[{i}]"), v, &allowed));
             }
