@@ -256,6 +256,11 @@ fn blank_comments(text: &str) -> String {
 /// The first identifier of a RON file after comments and `#![...]` attributes: `World` or
 /// `Scenario` for the formats here.
 pub(crate) fn first_identifier(text: &str) -> Option<String> {
+    first_identifier_at(text).map(|(ident, _)| ident)
+}
+
+/// [`first_identifier`] and its line, 1-based.
+pub(crate) fn first_identifier_at(text: &str) -> Option<(String, usize)> {
     let stripped = blank_comments(text);
     let mut rest = stripped.trim_start();
     while let Some(after) = rest.strip_prefix("#!") {
@@ -265,7 +270,12 @@ pub(crate) fn first_identifier(text: &str) -> Option<String> {
         .chars()
         .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
         .collect();
-    (!ident.is_empty()).then_some(ident)
+    // Comments are blanked in place, so offsets in `stripped` are those of `text`.
+    let line = stripped[..stripped.len() - rest.len()]
+        .matches('\n')
+        .count()
+        + 1;
+    (!ident.is_empty()).then_some((ident, line))
 }
 
 /// The RON parser's reason, with the name an unknown field or variant most likely misspells
@@ -632,5 +642,9 @@ mod tests {
         let text = "// a world\n/* block\n comment */ #![enable(implicit_some)]\n  World(size: (1.0, 1.0))";
         assert_eq!(first_identifier(text).as_deref(), Some("World"));
         assert_eq!(first_identifier("// only a comment\n"), None);
+        assert_eq!(
+            first_identifier_at("// a sweep\n/* of\n two */\n  Sweep(name: \"x\")"),
+            Some(("Sweep".to_owned(), 4))
+        );
     }
 }

@@ -458,3 +458,28 @@ fn one_run_per_point_recommends_nothing_and_says_why() {
         assert_eq!(row.split(',').nth(column), Some(""), "{row}");
     }
 }
+
+/// A characterization given to `feel sweep`, or a sweep to `--characterize`, is refused at
+/// the line of its first name, past the comments above it, with the command that takes it.
+#[test]
+fn a_file_of_the_other_kind_is_refused_at_its_name() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let characterize = repo.join("scenarios/sweeps/fig5-characterize.ron");
+    let err = load_sweep(&characterize).unwrap_err().to_string();
+    assert!(
+        err.starts_with(&format!(
+            "{}:7: field `Characterize`",
+            characterize.display()
+        )) && err.ends_with("run a `Characterize(...)` file with `feel sweep --characterize FILE`"),
+        "{err}"
+    );
+    let sweep = repo.join("scenarios/sweeps/asa-thresholds.ron");
+    let err = feel_sim::study::sweep::load_characterize(&sweep)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with(&format!("{}:9: field `Sweep`", sweep.display()))
+            && err.ends_with("run a `Sweep(...)` file with `feel sweep FILE`"),
+        "{err}"
+    );
+}

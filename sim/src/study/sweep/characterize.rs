@@ -21,7 +21,7 @@ use feel_fusion::{AsaParams, EstimatorKind, RateParams};
 use serde::Deserialize;
 
 use super::{
-    Checker, Setting, SettingRuns, SweepError, asa_ron, paired_change, run_settings,
+    Checker, Setting, SettingRuns, SweepError, asa_ron, paired_change, refuse_kind, run_settings,
     run_settings_shard, study_of, write_file,
 };
 use crate::error::{parse_ron, read_text};
@@ -119,6 +119,13 @@ fn default_tolerance() -> f64 {
 /// Loads and validates a `Characterize(...)` file and its scenarios.
 pub fn load_characterize(path: &Path) -> Result<CharacterizeSpec, SweepError> {
     let text = read_text(path).map_err(|e| SweepError::File(Box::new(e)))?;
+    refuse_kind(
+        path,
+        &text,
+        ("Sweep", "a sweep file"),
+        "allowed with --characterize: a `Characterize(...)` file; run a `Sweep(...)` file \
+         with `feel sweep FILE`",
+    )?;
     let file: CharacterizeFile =
         parse_ron(path, &text).map_err(|e| SweepError::File(Box::new(e)))?;
     let check = Checker { path, text: &text };

@@ -381,20 +381,39 @@ impl Checker<'_> {
     }
 }
 
+/// An error when `text` (the file at `path`) is a file of the other kind, told by its first
+/// identifier: `kind` is that identifier and what to call such a file, `allowed` what the
+/// command takes instead. The error names the identifier's line.
+pub(crate) fn refuse_kind(
+    path: &Path,
+    text: &str,
+    (kind, what): (&str, &str),
+    allowed: &str,
+) -> Result<(), SweepError> {
+    match crate::error::first_identifier_at(text) {
+        Some((ident, line)) if ident == kind => {
+            Err(SweepError::File(Box::new(LoadError::Invalid {
+                path: path.to_path_buf(),
+                line: Some(line),
+                field: kind.to_owned(),
+                value: what.to_owned(),
+                allowed: allowed.to_owned(),
+            })))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Loads and validates a sweep file and the scenarios it names.
 pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
     let text = read_text(path).map_err(|e| SweepError::File(Box::new(e)))?;
-    if crate::error::first_identifier(&text).as_deref() == Some("Characterize") {
-        return Err(SweepError::File(Box::new(LoadError::Invalid {
-            path: path.to_path_buf(),
-            line: Some(1),
-            field: "Characterize".into(),
-            value: "a characterization file".into(),
-            allowed: "allowed here: a `Sweep(...)` file; run a `Characterize(...)` file with \
-                      `feel sweep --characterize FILE`"
-                .into(),
-        })));
-    }
+    refuse_kind(
+        path,
+        &text,
+        ("Characterize", "a characterization file"),
+        "allowed here: a `Sweep(...)` file; run a `Characterize(...)` file with \
+         `feel sweep --characterize FILE`",
+    )?;
     let file: SweepFile = parse_ron(path, &text).map_err(|e| SweepError::File(Box::new(e)))?;
     let check = Checker { path, text: &text };
     let scenarios = check.scenarios(&file.scenarios)?;
