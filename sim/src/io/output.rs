@@ -34,7 +34,7 @@ fn temp_beside(path: &Path) -> PathBuf {
 /// Starts an output at `path`: removes what killed runs left in its folder, the first time
 /// this process writes there (see [`remove_stale_temps`]), then lists its temporary name as
 /// unfinished and returns it.
-pub(crate) fn begin_temp(path: &Path) -> PathBuf {
+fn begin_temp(path: &Path) -> PathBuf {
     let dir = match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir,
         _ => Path::new("."),
@@ -117,37 +117,86 @@ pub fn remove_unfinished_and_exit(code: i32) -> ! {
     std::process::exit(code)
 }
 
+/// An output's temporary name beside its destination ([`begin_temp`]), renamed into place by
+/// [`Placement::place`]; dropped unplaced, the temporary file is removed. What an
+/// [`AtomicFile`] and a recording (whose file Rerun writes) share.
+pub(crate) struct Placement {
+    path: PathBuf,
+    temp: PathBuf,
+    /// Whether the temporary file is gone: renamed into place or removed.
+    done: bool,
+}
+
+impl Placement {
+    /// Starts an output at `path`.
+    pub(crate) fn begin(path: &Path) -> Self {
+        Self {
+            temp: begin_temp(path),
+            path: path.to_path_buf(),
+            done: false,
+        }
+    }
+
+    /// The destination.
+    pub(crate) fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The temporary name to write under.
+    pub(crate) fn temp(&self) -> &Path {
+        &self.temp
+    }
+
+    /// Renames the temporary file into place (nothing once done); if it fails, the temporary
+    /// file is removed.
+    pub(crate) fn place(&mut self) -> std::io::Result<()> {
+        if self.done {
+            return Ok(());
+        }
+        let placed = std::fs::rename(&self.temp, &self.path);
+        if placed.is_err() {
+            self.abandon();
+        } else {
+            self.done = true;
+            mark_unfinished(&self.temp, false);
+        }
+        placed
+    }
+
+    /// Removes the temporary file: nothing of it reaches the destination.
+    pub(crate) fn abandon(&mut self) {
+        if !self.done {
+            self.done = true;
+            let _ = std::fs::remove_file(&self.temp);
+            mark_unfinished(&self.temp, false);
+        }
+    }
+}
+
+impl Drop for Placement {
+    fn drop(&mut self) {
+        self.abandon();
+    }
+}
+
 /// A file written beside its destination under a temporary name and renamed into place on
 /// [`AtomicFile::commit`], so a reader (or a crash) never sees half a file. Dropped without a
 /// commit, the temporary file is removed.
 pub struct AtomicFile {
-    path: PathBuf,
-    temp: PathBuf,
-    state: Stage,
-}
-
-/// Where an [`AtomicFile`] stands.
-enum Stage {
-    /// Being written.
-    Writing(BufWriter<File>),
-    /// Written to the disk in full, under its temporary name.
-    Prepared,
-    /// Renamed into place, or given up and its temporary file removed.
-    Done,
+    /// The file being written (`None` once flushed and synced); dropped before `placement`,
+    /// so that its last bytes go to the temporary file before that is removed.
+    writer: Option<BufWriter<File>>,
+    placement: Placement,
 }
 
 impl AtomicFile {
     /// Starts writing `path` (its folder must exist).
     pub fn create(path: &Path) -> Result<Self, ObserveError> {
-        let temp = begin_temp(path);
-        let file = File::create(&temp).map_err(|e| {
-            mark_unfinished(&temp, false);
-            ObserveError::io(path, &e)
-        })?;
+        let placement = Placement::begin(path);
+        let file = File::create(placement.temp()).map_err(|e| ObserveError::io(path, &e))?;
         Ok(Self {
-            path: path.to_path_buf(),
-            temp,
-            state: Stage::Writing(BufWriter::new(file)),
+            writer: Some(BufWriter::new(file)),
+            placement,
         })
     }
 
@@ -160,13 +209,10 @@ impl AtomicFile {
 
     /// The buffered writer (an error once prepared).
     pub fn writer(&mut self) -> Result<&mut BufWriter<File>, ObserveError> {
-        match &mut self.state {
-            Stage::Writing(writer) => Ok(writer),
-            Stage::Prepared | Stage::Done => Err(ObserveError {
-                what: self.path.display().to_string(),
-                message: "already committed".into(),
-            }),
-        }
+        self.writer.as_mut().ok_or_else(|| ObserveError {
+            what: self.placement.path().display().to_string(),
+            message: "already committed".into(),
+        })
     }
 
     /// Flushes, syncs and renames the file into place; if any of it fails, the temporary
@@ -179,51 +225,29 @@ impl AtomicFile {
     /// Flushes and syncs the file under its temporary name, the part of a commit that can
     /// run out of disk; if it fails, the temporary file is removed.
     fn prepare(&mut self) -> Result<(), ObserveError> {
-        let writer = match std::mem::replace(&mut self.state, Stage::Prepared) {
-            Stage::Writing(writer) => writer,
-            done => {
-                self.state = done;
-                return Ok(());
-            }
+        let Some(writer) = self.writer.take() else {
+            return Ok(());
         };
+        let path = self.placement.path();
         let synced = writer
             .into_inner()
-            .map_err(|e| ObserveError::io(&self.path, e.error()))
-            .and_then(|file| {
-                file.sync_all()
-                    .map_err(|e| ObserveError::io(&self.path, &e))
-            });
+            .map_err(|e| ObserveError::io(path, e.error()))
+            .and_then(|file| file.sync_all().map_err(|e| ObserveError::io(path, &e)));
         if synced.is_err() {
-            self.give_up();
+            self.placement.abandon();
         }
         synced
     }
 
     /// Renames the prepared file into place; if it fails, the temporary file is removed.
     fn place(&mut self) -> Result<(), ObserveError> {
-        if !matches!(self.state, Stage::Prepared) {
-            return Ok(());
-        }
-        let placed =
-            std::fs::rename(&self.temp, &self.path).map_err(|e| ObserveError::io(&self.path, &e));
-        if placed.is_err() {
-            self.give_up();
-        } else {
-            self.state = Stage::Done;
-            mark_unfinished(&self.temp, false);
-        }
-        placed
-    }
-
-    /// Removes the temporary file: nothing of it reaches `path`.
-    fn give_up(&mut self) {
-        self.state = Stage::Done;
-        let _ = std::fs::remove_file(&self.temp);
-        mark_unfinished(&self.temp, false);
+        self.placement
+            .place()
+            .map_err(|e| ObserveError::io(self.placement.path(), &e))
     }
 
     pub(super) fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), ObserveError> {
-        let path = self.path.clone();
+        let path = self.placement.path().to_path_buf();
         self.writer()?
             .write_fmt(args)
             .map_err(|e| ObserveError::io(&path, &e))
@@ -231,18 +255,10 @@ impl AtomicFile {
 
     /// Appends `bytes`.
     pub(super) fn bytes(&mut self, bytes: &[u8]) -> Result<(), ObserveError> {
-        let path = self.path.clone();
+        let path = self.placement.path().to_path_buf();
         self.writer()?
             .write_all(bytes)
             .map_err(|e| ObserveError::io(&path, &e))
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if !matches!(self.state, Stage::Done) {
-            self.give_up();
-        }
     }
 }
 

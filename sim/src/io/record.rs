@@ -13,10 +13,10 @@
 //! under it in true world coordinates: hovering a point shows its world coordinates.
 
 use std::f64::consts::{PI, TAU};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
-use crate::io::output::{begin_temp, mark_unfinished};
+use crate::io::output::Placement;
 use feel_sensors::{GroundTruth, Material, Moving, MovingShape, Scene};
 use nalgebra::{Matrix2, Point2, Vector2};
 use rerun::blueprint::{
@@ -151,8 +151,9 @@ pub struct RadarPointView {
 pub struct Recorder {
     rec: RecordingStream,
     /// A file recording's temporary file and destination, until [`Recorder::flush`] puts it
-    /// in place.
-    file: Option<Placing>,
+    /// in place, so an interrupted or failed run never leaves half a recording there (nor
+    /// replaces a whole one).
+    file: Option<Placement>,
     anchors: Vec<Point2<f64>>,
     t_us: u64,
     truth_trail: Trail,
@@ -466,47 +467,22 @@ fn snr_radius(snr_db: f64) -> f32 {
     (r0 + (r1 - r0) * s) as f32
 }
 
-/// A recording file written under a temporary name ([`begin_temp`]) and renamed to its
-/// destination once flushed, so an interrupted or failed run never leaves half a recording
-/// there (nor replaces a whole one); dropped unplaced, the temporary file is removed.
-struct Placing {
-    temp: PathBuf,
-    path: PathBuf,
-}
-
-impl Placing {
-    fn new(path: &Path) -> Self {
-        let temp = begin_temp(path);
-        Self {
-            temp,
-            path: path.to_path_buf(),
-        }
-    }
-
-    /// Renames the (flushed) file into place.
-    fn place(self) -> Result<(), RecordError> {
-        std::fs::rename(&self.temp, &self.path).map_err(|source| RecordError::Place {
-            path: self.path.clone(),
-            source,
-        })
-    }
-}
-
-impl Drop for Placing {
-    fn drop(&mut self) {
-        // After a rename there is nothing left at the temporary name to remove.
-        let _ = std::fs::remove_file(&self.temp);
-        mark_unfinished(&self.temp, false);
-    }
-}
-
 impl Recorder {
     /// Records into the file `path` (`--rrd FILE`), written under a temporary name until
     /// [`Recorder::flush`].
     pub fn save(path: &Path) -> Result<Self, RecordError> {
-        let placing = Placing::new(path);
-        let mut recorder = Self::new(file_recording().save(&placing.temp)?)?;
-        recorder.file = Some(placing);
+        Self::placed(path, |temp| Self::new(file_recording().save(temp)?))
+    }
+
+    /// The recorder `start` makes over a file at the temporary name of `path`, renamed into
+    /// place at [`Recorder::flush`].
+    fn placed(
+        path: &Path,
+        start: impl FnOnce(&Path) -> Result<Self, RecordError>,
+    ) -> Result<Self, RecordError> {
+        let placement = Placement::begin(path);
+        let mut recorder = start(placement.temp())?;
+        recorder.file = Some(placement);
         Ok(recorder)
     }
 
@@ -552,10 +528,9 @@ impl Recorder {
             .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
             .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
             .with_time_panel(TimePanel::new().with_state(PanelState::Hidden));
-        let placing = Placing::new(path);
-        let mut recorder = Self::with_blueprint(file_recording().save(&placing.temp)?, &blueprint)?;
-        recorder.file = Some(placing);
-        Ok(recorder)
+        Self::placed(path, |temp| {
+            Self::with_blueprint(file_recording().save(temp)?, &blueprint)
+        })
     }
 
     fn new(rec: RecordingStream) -> Result<Self, RecordError> {
@@ -1058,7 +1033,13 @@ impl Recorder {
     /// then renamed into place (so flush once, at the end).
     pub fn flush(&mut self) -> Result<(), RecordError> {
         self.rec.flush_blocking()?;
-        self.file.take().map_or(Ok(()), Placing::place)
+        match self.file.take() {
+            Some(mut placement) => placement.place().map_err(|source| RecordError::Place {
+                path: placement.path().to_path_buf(),
+                source,
+            }),
+            None => Ok(()),
+        }
     }
 }
 
