@@ -121,9 +121,12 @@ pub struct Dwm1001Params {
     /// deep fade (the 0.5 m multipath correlation at 1.1 m/s is 0.45 s), lasts some tenths
     /// of a second. 0 switches bursts off: an independent draw every cycle.
     pub outage_coherence_s: f64,
-    /// Mean first-path-to-total power gap in LOS, dB.
+    /// Mean first-path-to-total power gap in LOS, dB. The DW1000 user manual (§4.7.1) gives
+    /// the rule of thumb that a gap under 6 dB is likely LOS and one over 10 dB likely NLOS;
+    /// 3 dB, with [`Self::first_path_gap_sigma_db`], puts 97.7 % of LOS ranges under its 6 dB
+    /// line (an engineering estimate placed in the manual's LOS band, not a measured spread).
     pub los_first_path_gap_db: f64,
-    /// Spread of the power gap, dB.
+    /// Spread of the power gap, dB (1.5 dB: the LOS band's 6 dB line two σ above the mean).
     pub first_path_gap_sigma_db: f64,
     /// Gap above which the tag treats a range as NLOS, dB (DW1000 user manual §4.7.1,
     /// APS006 part 3: > 10 dB suggests NLOS).
