@@ -24,10 +24,12 @@ use rerun::blueprint::{
     SelectionPanel, Spatial2DView, TimePanel, TimeSeriesView, Vertical, components::PanelState,
 };
 use rerun::components::Radius;
-use rerun::log::ChunkBatcherConfig;
+use rerun::datatypes::Range2D;
+use rerun::log::{ChunkBatcherConfig, LogMsg};
 use rerun::{
-    Arrows2D, Clear, Color, Ellipses2D, LineStrip2D, LineStrips2D, Points2D, RecordingStream,
-    RecordingStreamBuilder, RecordingStreamError, Scalars, SeriesLines, Transform3D,
+    Arrows2D, Clear, Color, ComponentBatch, ComponentDescriptor, Ellipses2D, EntityPath,
+    LineStrip2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder,
+    RecordingStreamError, Scalars, SeriesLines, StoreKind, Transform3D,
 };
 
 /// Rows of an entity per chunk of a file recording: 10 s of the 100 Hz poses, 7.9 s of the
@@ -111,6 +113,9 @@ pub enum RecordError {
         /// Number of anchors given to [`Recorder::log_static_world`].
         count: usize,
     },
+    /// The layout's messages were not as the SDK writes them (a different Rerun version).
+    #[error("Rerun: cannot frame the map views of the layout: {0}")]
+    Layout(&'static str),
     /// A position or covariance to draw is NaN or infinite (a diverged estimator).
     #[error("cannot draw {what}: it is not finite")]
     NonFinite {
@@ -154,10 +159,118 @@ pub struct Recorder {
     /// in place, so an interrupted or failed run never leaves half a recording there (nor
     /// replaces a whole one).
     file: Option<Placement>,
+    /// The layout, until the world's size is known to frame its map views on
+    /// ([`Recorder::log_static_world`]); sent unframed at [`Recorder::flush`] if it never is.
+    layout: Option<Layout>,
     anchors: Vec<Point2<f64>>,
     t_us: u64,
     truth_trail: Trail,
     estimators: Vec<Estimator>,
+}
+
+/// A layout waiting to be sent: the blueprint and the blueprint paths of its 2-D map views.
+struct Layout {
+    blueprint: Blueprint,
+    maps: Vec<EntityPath>,
+}
+
+/// Space around the world that a map view shows, m: the anchors' labels and the vehicle's
+/// footprint at a wall stay inside.
+const MAP_MARGIN_M: f64 = 0.6;
+
+impl Layout {
+    /// The layout with `views`; `maps` (the 2-D views among them, as [`ContainerLike::View`])
+    /// are framed on the world when it is sent.
+    fn new(
+        root: impl FnOnce(Vec<ContainerLike>) -> ContainerLike,
+        maps: Vec<ContainerLike>,
+        time_panel: TimePanel,
+    ) -> Self {
+        let paths = maps
+            .iter()
+            .filter_map(|view| match view {
+                ContainerLike::View(view) => Some(view.blueprint_path()),
+                _ => None,
+            })
+            .collect();
+        let blueprint = Blueprint::new(root(maps))
+            .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+            .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+            .with_time_panel(time_panel);
+        Self {
+            blueprint,
+            maps: paths,
+        }
+    }
+
+    /// Sends the layout to `rec`, each map view framed on the world of `world_size_m` (width,
+    /// height, m) with [`MAP_MARGIN_M`] around it, if given. Without bounds the viewer fits
+    /// a 2-D view to all its data, and the radar's ghosts beyond the walls make that about
+    /// twice the room.
+    ///
+    /// The SDK's blueprint builder sets visual bounds only on graph views, so the layout's
+    /// messages are staged in memory, the bounds are logged into the same blueprint store as
+    /// each view's `VisualBounds2D` property (the archetype the viewer reads for a 2-D
+    /// view), and the whole is sent to `rec` with the layout's own activation.
+    fn send(
+        self,
+        rec: &RecordingStream,
+        world_size_m: Option<(f64, f64)>,
+    ) -> Result<(), RecordError> {
+        let Some((w, h)) = world_size_m else {
+            return Ok(self.blueprint.send(rec, BlueprintActivation::default())?);
+        };
+        let (staging, staged) = RecordingStreamBuilder::new(APP_ID).memory()?;
+        self.blueprint
+            .send(&staging, BlueprintActivation::default())?;
+        let mut msgs = staged.take();
+        let store = msgs
+            .iter()
+            .map(LogMsg::store_id)
+            .find(|id| id.kind() == StoreKind::Blueprint)
+            .cloned()
+            .ok_or(RecordError::Layout("no blueprint store"))?;
+        let activation = msgs
+            .iter()
+            .position(|m| matches!(m, LogMsg::BlueprintActivationCommand(_)))
+            .map(|i| msgs.remove(i))
+            .and_then(|m| match m {
+                LogMsg::BlueprintActivationCommand(cmd) => Some(cmd),
+                _ => None,
+            })
+            .ok_or(RecordError::Layout("no blueprint activation"))?;
+        msgs.retain(|m| m.store_id() == &store);
+        let (properties, logged) = RecordingStreamBuilder::new(APP_ID)
+            .recording_id(store.recording_id().clone())
+            .blueprint()
+            .memory()?;
+        properties.set_time_sequence("blueprint", 0);
+        // The map is mirrored (y up, see the module docs): world y ∈ [0, h] is [−h, 0] here.
+        let m = MAP_MARGIN_M;
+        let bounds = rerun::blueprint::components::VisualBounds2D(Range2D {
+            x_range: [-m, w + m].into(),
+            y_range: [-h - m, m].into(),
+        });
+        let descriptor = ComponentDescriptor {
+            archetype: Some("rerun.blueprint.archetypes.VisualBounds2D".into()),
+            component: "VisualBounds2D:range".into(),
+            component_type: Some("rerun.blueprint.components.VisualBounds2D".into()),
+        };
+        for view in &self.maps {
+            let batch = [bounds]
+                .serialized(descriptor.clone())
+                .ok_or(RecordError::Layout("visual bounds"))?;
+            properties.log_serialized_batches(format!("{view}/VisualBounds2D"), false, [batch])?;
+        }
+        msgs.extend(
+            logged
+                .take()
+                .into_iter()
+                .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
+        );
+        rec.send_blueprint(msgs, activation);
+        Ok(())
+    }
 }
 
 /// Per-estimator drawing state: colour, trail, whether its error series is styled yet.
@@ -516,32 +629,32 @@ impl Recorder {
     /// entities)`, in a grid, each drawing the world (`map/world/**`) and those entities
     /// (paths below [`MAP`]) — for maps of places rather than runs (`feel anchors`).
     pub fn save_maps(path: &Path, views: &[(String, Vec<String>)]) -> Result<Self, RecordError> {
-        let grid = Grid::new(views.iter().map(|(title, entities)| {
+        let maps = views.iter().map(|(title, entities)| {
             let contents = std::iter::once(format!("+ /{MAP}/world/**"))
                 .chain(entities.iter().map(|e| format!("+ /{MAP}/{e}")));
             Spatial2DView::new(title.as_str())
                 .with_origin("/")
                 .with_contents(contents)
                 .into()
-        }));
-        let blueprint = Blueprint::new(grid)
-            .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
-            .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-            .with_time_panel(TimePanel::new().with_state(PanelState::Hidden));
+        });
+        let layout = Layout::new(
+            |maps| Grid::new(maps).into(),
+            maps.collect(),
+            TimePanel::new().with_state(PanelState::Hidden),
+        );
         Self::placed(path, |temp| {
-            Self::with_blueprint(file_recording().save(temp)?, &blueprint)
+            Self::with_layout(file_recording().save(temp)?, layout)
         })
     }
 
     fn new(rec: RecordingStream) -> Result<Self, RecordError> {
-        Self::with_blueprint(rec, &Self::blueprint())
+        Self::with_layout(rec, Self::layout())
     }
 
-    fn with_blueprint(rec: RecordingStream, blueprint: &Blueprint) -> Result<Self, RecordError> {
+    fn with_layout(rec: RecordingStream, layout: Layout) -> Result<Self, RecordError> {
         // Simulated time is the run's timeline; the wall clock at each log call would only
         // make two recordings of one run differ.
         rec.set_log_time_enabled(false);
-        blueprint.send(&rec, BlueprintActivation::default())?;
         rec.log_static(MAP, &Transform3D::from_scale([1.0_f32, -1.0, 1.0]))?;
         let series = [
             ("rate/f_uwb", "f_uwb (Hz)", palette::F_UWB),
@@ -559,6 +672,7 @@ impl Recorder {
         Ok(Self {
             rec,
             file: None,
+            layout: Some(layout),
             anchors: Vec::new(),
             t_us: 0,
             truth_trail,
@@ -569,7 +683,7 @@ impl Recorder {
     /// The layout the viewer opens with: the map on the left, five plots stacked on the right.
     /// UWB and radar rates get a plot each: on one axis up to the radar's 130 Hz, a UWB step
     /// from 10 to 7 Hz (the paper's γ_u) is a few pixels.
-    fn blueprint() -> Blueprint {
+    fn layout() -> Layout {
         let plot = |name: &str, path: &str| -> ContainerLike {
             TimeSeriesView::new(name)
                 .with_origin(format!("/{PLOTS}/{path}"))
@@ -577,7 +691,8 @@ impl Recorder {
         };
         let map = Spatial2DView::new("Map")
             .with_origin("/")
-            .with_contents([format!("+ /{MAP}/**")]);
+            .with_contents([format!("+ /{MAP}/**")])
+            .into();
         let plots = Vertical::new([
             plot("Position error (m)", "error"),
             plot("UWB rate (Hz)", "rate/f_uwb"),
@@ -585,14 +700,16 @@ impl Recorder {
             plot("Sensing power (W)", "power"),
             plot("Nearest obstacle (m)", "nearest"),
         ]);
-        Blueprint::new(Horizontal::new([map.into(), plots.into()]).with_column_shares([3.0, 2.0]))
-            .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
-            .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-            .with_time_panel(
-                TimePanel::new()
-                    .with_state(PanelState::Collapsed)
-                    .with_timeline(SIM_TIME),
-            )
+        Layout::new(
+            |mut maps| {
+                maps.push(plots.into());
+                Horizontal::new(maps).with_column_shares([3.0, 2.0]).into()
+            },
+            vec![map],
+            TimePanel::new()
+                .with_state(PanelState::Collapsed)
+                .with_timeline(SIM_TIME),
+        )
     }
 
     /// Logs the static world once: a 1 m grid over `world_size_m` (width, height, m), walls and
@@ -606,6 +723,9 @@ impl Recorder {
         track: &[Point2<f64>],
         world_size_m: (f64, f64),
     ) -> Result<(), RecordError> {
+        if let Some(layout) = self.layout.take() {
+            layout.send(&self.rec, Some(world_size_m))?;
+        }
         let rec = &self.rec;
         let (w, h) = world_size_m;
         let columns = (0..=w.floor() as u32).map(|i| [[i as f32, 0.0], [i as f32, h as f32]]);
@@ -1035,6 +1155,9 @@ impl Recorder {
     /// Waits until everything logged so far reached the file or viewer; a file recording is
     /// then renamed into place (so flush once, at the end).
     pub fn flush(&mut self) -> Result<(), RecordError> {
+        if let Some(layout) = self.layout.take() {
+            layout.send(&self.rec, None)?;
+        }
         self.rec.flush_blocking()?;
         match self.file.take() {
             Some(mut placement) => placement.place().map_err(|source| RecordError::Place {

@@ -307,6 +307,63 @@ fn recording_of_a_short_run_passes_rrd_verify() {
     );
 }
 
+/// The map view opens framed on the room, not on all its data (the radar's ghosts beyond the
+/// walls would make that about twice the room): the layout gives the view named "Map" visual
+/// bounds of the world's extent and 0.6 m around it, with y mirrored (the map's transform).
+/// Read back with `rerun rrd print -vvv`, which prints the blueprint's tables.
+#[test]
+fn the_map_view_is_framed_on_the_room() {
+    let file = out_path("record_framed.rrd");
+    let mut rec = Recorder::save(&file).unwrap();
+    record(&mut rec, 0.5);
+    drop(rec);
+    let Some(out) = rerun_rrd(&["print", "-vvv"], &[&file]) else {
+        return;
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed = String::from_utf8_lossy(&out.stdout);
+    let (w, h) = ROOM_M;
+    let bounds = format!(
+        "[{{x_range: [{}, {}], y_range: [{}, {}]}}]",
+        -0.6,
+        w + 0.6,
+        -(h + 0.6),
+        0.6
+    );
+    // The bounds' row, and the view they belong to: `/view/<id>/VisualBounds2D`.
+    let lines: Vec<&str> = printed.lines().collect();
+    let table_of = |entity: &str| -> &str {
+        let start = lines
+            .iter()
+            .position(|l| l.contains(&format!("entity_path: {entity} ")))
+            .unwrap_or_else(|| panic!("no table of {entity} in:\n{printed}"));
+        lines[start..]
+            .iter()
+            .find(|l| l.contains("│ row_"))
+            .unwrap_or_else(|| panic!("no row in {entity}'s table"))
+    };
+    let view = lines
+        .iter()
+        .filter_map(|l| l.split("entity_path: ").nth(1))
+        .map(str::trim_end)
+        .map(|rest| rest.trim_end_matches(['│', ' ']))
+        .find_map(|path| path.strip_suffix("/VisualBounds2D"))
+        .unwrap_or_else(|| panic!("no view has visual bounds:\n{printed}"));
+    assert!(
+        table_of(&format!("{view}/VisualBounds2D")).contains(&bounds),
+        "{view}'s bounds are not {bounds}"
+    );
+    assert!(
+        table_of(view).contains("[Map]"),
+        "the framed view {view} is not the map: {}",
+        table_of(view)
+    );
+}
+
 /// Issue 5: a 60 s run stays under 50 MB when logging poses at 100 Hz and sensors on their
 /// sample events at the maximum rates (10 Hz UWB, 130 Hz radar).
 #[test]
