@@ -11,7 +11,10 @@ use std::sync::Mutex;
 use crate::sweep_support::{assert_png, column, fake_run, read_csv, scenarios_dir, scratch};
 use feel_sim::load_scenario;
 use feel_sim::study::batch::job_seed;
-use feel_sim::study::sweep::{Setting, SweepError, load_sweep, pareto_front, recommend, run_sweep};
+use feel_sim::study::sweep::{
+    AccuracyBudget, Setting, SweepError, SweepReport, load_sweep, pareto_front, recommend,
+    run_sweep,
+};
 use proptest::prelude::*;
 
 /// Brute force: i is non-dominated iff no j is ≤ in both and < in one.
@@ -268,7 +271,7 @@ fn a_failed_run_names_point_scenario_and_seed() {
 fn committed_sweep_files_load() {
     let spec = load_sweep(&scenarios_dir().join("sweeps/asa-thresholds.ron")).unwrap();
     assert_eq!(spec.points.len(), 3 * 3 * 2 * 3 + 4);
-    assert_eq!(spec.budget_rmse_m, 0.12);
+    assert_eq!(spec.budget, AccuracyBudget::AboveMaxRates(0.01));
     let c = feel_sim::study::sweep::load_characterize(
         &scenarios_dir().join("sweeps/fig5-characterize.ron"),
     )
@@ -344,6 +347,17 @@ fn bad_values_name_field_line_and_value() {
             "budget.rmse_m",
         ),
         (
+            "budget-margin",
+            "    fixed: (),\n    budget: (above_max_rates_m: -0.01),\n",
+            "budget.above_max_rates_m",
+        ),
+        (
+            "budget-both",
+            "    fixed: (),\n    budget: (rmse_m: 0.1, above_max_rates_m: 0.01),\n",
+            "budget",
+        ),
+        ("budget-none", "    fixed: (),\n    budget: (),\n", "budget"),
+        (
             "empty",
             "    fixed: (uwb_hz: []),\n    budget: (rmse_m: 0.1),\n",
             "fixed.uwb_hz",
@@ -374,19 +388,15 @@ fn a_characterization_file_is_not_a_sweep() {
     assert!(err.contains("--characterize"), "{err}");
 }
 
-/// The pick is the cheapest point whose upper 95 % bound of the mean RMSE, paired against the
-/// same seeds at the maximum rates, is within the budget. Three fixed points, 3 seeds, RMSE
-/// 10 cm at the maximum rates; (5, 16) Hz, the cheapest, 11 cm + seed offsets {−3, 0, +3} cm:
-/// mean 11 cm, paired change 1 ± t(0.975, 2)·3/√3 = 1 ± 7.45 cm, upper bound 18.45 cm over the
-/// 12 cm budget; (7, 16) Hz, 11 cm flat: change 1 ± 0 cm, upper 11 cm: the pick. The noisy
-/// point is within 5 % of its energy and their paired difference, −0 ± 7.45 cm, holds 0: the
-/// one neighbour it cannot be told apart from.
-#[test]
-fn the_pick_is_the_cheapest_whose_paired_upper_bound_meets_the_budget() {
-    let dir = scratch("paired-pick");
+/// The sweep of [`the_pick_is_the_cheapest_whose_paired_upper_bound_meets_the_budget`] with
+/// the budget line `budget`: its report and the indices of the noisy and the steady point.
+fn paired_pick(name: &str, budget: &str) -> (SweepReport, usize, usize) {
+    let dir = scratch(name);
     let spec = load_sweep(&write_sweep(
         &dir,
-        "    seeds: 3,\n    fixed: (uwb_hz: [5.0, 7.0], radar_hz: [16.0]),\n    budget: (rmse_m: 0.12),\n",
+        &format!(
+            "    seeds: 3,\n    fixed: (uwb_hz: [5.0, 7.0], radar_hz: [16.0]),\n    {budget}\n"
+        ),
     ))
     .unwrap();
     let base = load_scenario(&scenarios_dir().join("asa-demo.ron")).unwrap();
@@ -418,6 +428,19 @@ fn the_pick_is_the_cheapest_whose_paired_upper_bound_meets_the_budget() {
             .unwrap()
     };
     let (noisy, steady) = (at(5.0, 16.0), at(7.0, 16.0));
+    (report, noisy, steady)
+}
+
+/// The pick is the cheapest point whose upper 95 % bound of the mean RMSE, paired against the
+/// same seeds at the maximum rates, is within the budget. Three fixed points, 3 seeds, RMSE
+/// 10 cm at the maximum rates; (5, 16) Hz, the cheapest, 11 cm + seed offsets {−3, 0, +3} cm:
+/// mean 11 cm, paired change 1 ± t(0.975, 2)·3/√3 = 1 ± 7.45 cm, upper bound 18.45 cm over the
+/// 12 cm budget; (7, 16) Hz, 11 cm flat: change 1 ± 0 cm, upper 11 cm: the pick. The noisy
+/// point is within 5 % of its energy and their paired difference, −0 ± 7.45 cm, holds 0: the
+/// one neighbour it cannot be told apart from.
+#[test]
+fn the_pick_is_the_cheapest_whose_paired_upper_bound_meets_the_budget() {
+    let (report, noisy, steady) = paired_pick("paired-pick", "budget: (rmse_m: 0.12),");
     let p = &report.points[noisy];
     let expected_hw = 4.302_652_73 * 0.03 / 3f64.sqrt(); // t(0.975, 2) · std 3 cm / √3
     assert!((p.rmse_change.ci95_half_width.unwrap() - expected_hw).abs() < 1e-9);
@@ -428,6 +451,32 @@ fn the_pick_is_the_cheapest_whose_paired_upper_bound_meets_the_budget() {
     assert!(text.contains("11.00 cm ≤ 12.00 cm"), "{text}");
     assert!(text.contains("+1.00 ± 0.00 cm"), "{text}");
     assert_eq!(report.indistinct, vec![noisy], "{text}");
+}
+
+/// A budget above the maximum rates is the maximum-rate runs' mean RMSE (10 cm here) plus the
+/// margin: 2 cm gives the 12 cm of the absolute budget above and the same pick; 0.5 cm gives
+/// 10.5 cm, which the steady point's 11 cm misses, and the grid (without the maximum rates)
+/// then has no pick.
+#[test]
+fn a_budget_above_the_maximum_rates_adds_its_margin_to_their_mean() {
+    let (report, _, steady) = paired_pick("above-max", "budget: (above_max_rates_m: 0.02),");
+    assert_eq!(report.budget, AccuracyBudget::AboveMaxRates(0.02));
+    assert!((report.budget_rmse_m - 0.12).abs() < 1e-12);
+    assert_eq!(report.recommended, Some(steady));
+    let text = report.recommendation();
+    assert!(
+        text.contains("11.00 cm ≤ 12.00 cm, the maximum rates' 10.00 cm + 2.00 cm (mean"),
+        "{text}"
+    );
+
+    let (report, _, _) = paired_pick("above-max-tight", "budget: (above_max_rates_m: 0.005),");
+    assert!((report.budget_rmse_m - 0.105).abs() < 1e-12);
+    assert_eq!(report.recommended, None);
+    let text = report.recommendation();
+    assert!(
+        text.contains("budget of 10.50 cm, the maximum rates' 10.00 cm + 0.50 cm (best: 11.00 cm)"),
+        "{text}"
+    );
 }
 
 /// One run per grid point gives no 95 % interval: the sweep holds no point to the budget
@@ -478,7 +527,7 @@ fn a_file_of_the_other_kind_is_refused_at_its_name() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.starts_with(&format!("{}:9: field `Sweep`", sweep.display()))
+        err.starts_with(&format!("{}:11: field `Sweep`", sweep.display()))
             && err.ends_with("run a `Sweep(...)` file with `feel sweep FILE`"),
         "{err}"
     );

@@ -240,8 +240,45 @@ pub struct SweepSpec {
     pub points: Vec<Setting>,
     /// ASA combinations left out because they break 0 < f_min < γ < f_max.
     pub skipped: usize,
-    /// Accuracy budget: the recommendation is the cheapest point with mean RMSE ≤ this, m.
-    pub budget_rmse_m: f64,
+    /// What the recommended point's upper 95 % bound of the mean RMSE is held to.
+    pub budget: AccuracyBudget,
+}
+
+/// A sweep's accuracy budget (`budget: (...)` of the sweep file, one of its two fields).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AccuracyBudget {
+    /// The mean RMSE, m (`rmse_m`): a figure the site must meet.
+    Rmse(f64),
+    /// The mean RMSE above that of the same scenarios and seeds at the maximum rates (10 Hz,
+    /// 130 Hz), m (`above_max_rates_m`): what lowering the rates may cost. 0.01 is the paper's
+    /// tolerance for γ_u and γ_r (§IV-A, Fig. 5: the lowest rate within 1 cm of the maximum
+    /// rate's RMSE).
+    AboveMaxRates(f64),
+}
+
+impl AccuracyBudget {
+    /// The budget on the mean RMSE, m, when the maximum-rate runs' mean RMSE is
+    /// `max_rates_rmse_m`.
+    pub fn rmse_m(self, max_rates_rmse_m: f64) -> f64 {
+        match self {
+            Self::Rmse(rmse_m) => rmse_m,
+            Self::AboveMaxRates(margin_m) => max_rates_rmse_m + margin_m,
+        }
+    }
+
+    /// The budget `rmse_m` (= [`Self::rmse_m`]) in words: "12.00 cm", or "14.64 cm, the
+    /// maximum rates' 13.64 cm + 1.00 cm".
+    fn describe(self, rmse_m: f64) -> String {
+        match self {
+            Self::Rmse(_) => format!("{:.2} cm", rmse_m * 100.0),
+            Self::AboveMaxRates(margin_m) => format!(
+                "{:.2} cm, the maximum rates' {:.2} cm + {:.2} cm",
+                rmse_m * 100.0,
+                (rmse_m - margin_m) * 100.0,
+                margin_m * 100.0
+            ),
+        }
+    }
 }
 
 /// `Sweep(...)` as written.
@@ -302,7 +339,10 @@ struct FixedGrid {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Budget {
-    rmse_m: f64,
+    #[serde(default)]
+    rmse_m: Option<f64>,
+    #[serde(default)]
+    above_max_rates_m: Option<f64>,
 }
 
 /// Helpers that check values of one file and name it, with the field's line, in errors.
@@ -321,6 +361,36 @@ impl Checker<'_> {
         SweepError::File(Box::new(
             crate::error::invalid(self.path, field, value, allowed).located(self.path, self.text),
         ))
+    }
+
+    /// The budget: exactly one of its fields, `rmse_m` > 0 or `above_max_rates_m` ≥ 0, m.
+    fn budget(&self, budget: &Budget) -> Result<AccuracyBudget, SweepError> {
+        match (budget.rmse_m, budget.above_max_rates_m) {
+            (Some(rmse_m), None) if rmse_m.is_finite() && rmse_m > 0.0 => {
+                Ok(AccuracyBudget::Rmse(rmse_m))
+            }
+            (Some(rmse_m), None) => {
+                Err(self.invalid("budget.rmse_m", rmse_m, "allowed: a number > 0, m"))
+            }
+            (None, Some(margin_m)) if margin_m.is_finite() && margin_m >= 0.0 => {
+                Ok(AccuracyBudget::AboveMaxRates(margin_m))
+            }
+            (None, Some(margin_m)) => Err(self.invalid(
+                "budget.above_max_rates_m",
+                margin_m,
+                "allowed: a number ≥ 0, m",
+            )),
+            (rmse_m, _) => Err(self.invalid(
+                "budget",
+                if rmse_m.is_some() {
+                    "both fields"
+                } else {
+                    "no field"
+                },
+                "allowed: one of `rmse_m` (the mean RMSE, m) and `above_max_rates_m` (the mean \
+                 RMSE above the same runs at the maximum rates, m)",
+            )),
+        }
     }
 
     /// Each value finite, > 0, at least `min` and at most `max`; at least one value.
@@ -418,13 +488,7 @@ pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
     let check = Checker { path, text: &text };
     let scenarios = check.scenarios(&file.scenarios)?;
     let seeds = check.seeds(file.seeds)?;
-    if !(file.budget.rmse_m.is_finite() && file.budget.rmse_m > 0.0) {
-        return Err(check.invalid(
-            "budget.rmse_m",
-            file.budget.rmse_m,
-            "allowed: a number > 0, m",
-        ));
-    }
+    let budget = check.budget(&file.budget)?;
     let (mut points, skipped) = match &file.asa {
         Some(grid) => asa_points(&check, grid)?,
         None => (Vec::new(), 0),
@@ -475,7 +539,7 @@ pub fn load_sweep(path: &Path) -> Result<SweepSpec, SweepError> {
         seeds,
         points,
         skipped,
-        budget_rmse_m: file.budget.rmse_m,
+        budget,
     })
 }
 
@@ -915,8 +979,11 @@ pub struct SweepReport {
     /// Points the recommended one cannot be told apart from: within 5 % of its sensing
     /// energy, with a 95 % interval of the paired RMSE difference to it that holds 0.
     pub indistinct: Vec<usize>,
-    /// The budget, m.
+    /// The budget on the mean RMSE, m ([`AccuracyBudget::rmse_m`] of the maximum-rate
+    /// runs' mean).
     pub budget_rmse_m: f64,
+    /// The budget as the sweep file gave it.
+    pub budget: AccuracyBudget,
 }
 
 impl SweepReport {
@@ -936,8 +1003,8 @@ impl SweepReport {
             };
             return format!(
                 "// No grid point's upper 95 % bound of the mean RMSE meets the budget of \
-                 {:.2} cm (best: {:.2} cm): raise the budget, add seeds or widen the grid.\n",
-                self.budget_rmse_m * 100.0,
+                 {} (best: {:.2} cm): raise the budget, add seeds or widen the grid.\n",
+                self.budget.describe(self.budget_rmse_m),
                 best * 100.0
             );
         };
@@ -956,13 +1023,13 @@ impl SweepReport {
         let half_width = change.ci95_half_width.unwrap_or(f64::NAN);
         format!(
             "// Recommended (point {i}): the cheapest whose upper 95 % bound of the mean RMSE \
-             stays within the budget: {:.2} cm ≤ {:.2} cm (mean {:.2} cm; paired against \
+             stays within the budget: {:.2} cm ≤ {} (mean {:.2} cm; paired against \
              the same {} runs at the maximum rates: {:+.2} ± {:.2} cm), at {:.2} J sensing \
              energy ({:.3} W, saving {:.1} % against maximum rates)\n\
              // Cannot be told apart from it (within 5 % of its energy, paired RMSE \
              difference's 95 % interval holds 0): {neighbours}\n{}",
             (p.rmse.mean + half_width) * 100.0,
-            self.budget_rmse_m * 100.0,
+            self.budget.describe(self.budget_rmse_m),
             p.rmse.mean * 100.0,
             change.n,
             change.mean * 100.0,
@@ -1109,7 +1176,10 @@ fn sweep_report(
         .iter()
         .map(|p| (p.sensing_j, p.rmse_upper95_m().unwrap_or(f64::INFINITY)))
         .collect();
-    let recommended = recommend(&bounds, spec.budget_rmse_m);
+    let max_rates =
+        Stats::of(&runs[reference_index].rmse_m).ok_or_else(|| no_runs(reference_index))?;
+    let budget_rmse_m = spec.budget.rmse_m(max_rates.mean);
+    let recommended = recommend(&bounds, budget_rmse_m);
     let indistinct = recommended.map_or_else(Vec::new, |r| {
         (0..points.len())
             .filter(|&k| {
@@ -1128,7 +1198,8 @@ fn sweep_report(
         indistinct,
         points,
         front,
-        budget_rmse_m: spec.budget_rmse_m,
+        budget_rmse_m,
+        budget: spec.budget,
     })
 }
 
@@ -1243,8 +1314,15 @@ fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(
         y_label: "mean RMSE, primary estimator (cm)".into(),
         series,
         hlines: vec![Guide {
-            label: format!("budget {:.1} cm", spec.budget_rmse_m * 100.0),
-            at: spec.budget_rmse_m * 100.0,
+            label: match spec.budget {
+                AccuracyBudget::Rmse(_) => format!("budget {:.1} cm", report.budget_rmse_m * 100.0),
+                AccuracyBudget::AboveMaxRates(margin_m) => format!(
+                    "budget {:.1} cm: maximum rates + {:.1} cm",
+                    report.budget_rmse_m * 100.0,
+                    margin_m * 100.0
+                ),
+            },
+            at: report.budget_rmse_m * 100.0,
             color: plot::color(3),
             dashed: false,
         }],
