@@ -485,6 +485,23 @@ fn import_errors_name_the_file_line_and_value() {
             .to_string();
         assert!(msg.contains(place) && msg.contains(what), "{msg}");
     }
+    // A binary file given as the YAML, and a control character in one: the first says where
+    // the text stops being UTF-8, the second shows the line escaped, not raw to the terminal.
+    let yaml = d.join("binary.yaml");
+    std::fs::write(&yaml, b"image: map.img\n\xff\xfe\x00garbage").unwrap();
+    let msg = import_ros_map(&yaml, &RosMapOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("binary.yaml")
+            && msg.ends_with("a byte that is not UTF-8 at offset 15: allowed: a map YAML in UTF-8"),
+        "{msg}"
+    );
+    std::fs::write(&yaml, b"image: map.img\n\x01 garbage\n").unwrap();
+    let msg = import_ros_map(&yaml, &RosMapOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("binary.yaml:2: \"\\u{1} garbage\""), "{msg}");
     let all_unknown = write_map(&d, b"P2 2 1 255 128 128", "origin: [0, 0, 0]");
     let msg = import_ros_map(&all_unknown, &RosMapOptions::default())
         .unwrap_err()

@@ -189,13 +189,13 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapMeta, LoadError> {
         };
         if line.starts_with(char::is_whitespace) {
             return Err(err(format!(
-                "\"{}\": an indented line; allowed: flat `key: value` lines (origin as [x, y, yaw])",
+                "{:?}: an indented line; allowed: flat `key: value` lines (origin as [x, y, yaw])",
                 line.trim()
             )));
         }
         let Some((key, value)) = line.split_once(':') else {
             return Err(err(format!(
-                "\"{line}\"; allowed: `key: value` (image, resolution, origin, negate, occupied_thresh, free_thresh, mode)"
+                "{line:?}; allowed: `key: value` (image, resolution, origin, negate, occupied_thresh, free_thresh, mode)"
             )));
         };
         let key = unquote(key.trim());
@@ -208,7 +208,7 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapMeta, LoadError> {
     let at = |line: usize, key: &str, value: &str, allowed: &str| LoadError::Line {
         path: path.to_path_buf(),
         line,
-        message: format!("`{key}`: value \"{value}\"; allowed: {allowed}"),
+        message: format!("`{key}`: value {value:?}; allowed: {allowed}"),
     };
     let missing = |key: &str| {
         invalid(
@@ -345,8 +345,8 @@ pub fn import_ros_map(yaml: &Path, options: &RosMapOptions) -> Result<Imported, 
             source,
         })
     };
-    let text = String::from_utf8_lossy(&read(yaml)?).into_owned();
-    let meta = parse_map_yaml(yaml, &text)?;
+    let bytes = read(yaml)?;
+    let meta = parse_map_yaml(yaml, super::utf8_text(yaml, &bytes, "a map YAML")?)?;
     let image_path: PathBuf = yaml
         .parent()
         .map_or_else(|| PathBuf::from(&meta.image), |d| d.join(&meta.image));

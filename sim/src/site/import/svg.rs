@@ -700,14 +700,7 @@ pub fn import_svg(path: &Path, options: &SvgOptions) -> Result<Imported, LoadErr
         path: path.to_path_buf(),
         source,
     })?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| {
-        invalid(
-            path,
-            "file",
-            format!("a byte that is not UTF-8 at offset {}", e.valid_up_to()),
-            "allowed: an SVG document in UTF-8",
-        )
-    })?;
+    let text = super::utf8_text(path, &bytes, "an SVG document")?;
     let mut imported = svg_to_world(path, text, options)?;
     imported.inputs = vec![path.to_path_buf()];
     Ok(imported)
