@@ -129,13 +129,32 @@ pub enum SimError {
     Params,
 }
 
+/// The text of the file `path` read as `bytes`, or an error at the first byte that is not
+/// UTF-8 (`what`: the document expected, e.g. "an SVG document").
+pub(crate) fn utf8_text<'a>(
+    path: &std::path::Path,
+    bytes: &'a [u8],
+    what: &str,
+) -> Result<&'a str, LoadError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        invalid(
+            path,
+            "file",
+            format!("a byte that is not UTF-8 at offset {}", e.valid_up_to()),
+            format!("allowed: {what} in UTF-8"),
+        )
+    })
+}
+
 /// Reads a data file as text; a missing or unreadable file is [`LoadError::Read`], an empty
-/// one (only white space and comments) [`LoadError::Empty`].
+/// one (only white space and comments) [`LoadError::Empty`], one that is not UTF-8 an error at
+/// its first bad byte ([`utf8_text`]).
 pub(crate) fn read_text(path: &std::path::Path) -> Result<String, LoadError> {
-    let mut text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+    let bytes = std::fs::read(path).map_err(|source| LoadError::Read {
         path: path.to_path_buf(),
         source,
     })?;
+    let mut text = utf8_text(path, &bytes, "a RON file")?.to_owned();
     // A byte-order mark, as some editors write one, is not part of the RON.
     if text.starts_with('\u{feff}') {
         text.drain(..'\u{feff}'.len_utf8());

@@ -231,6 +231,20 @@ fn empty_file_is_an_error() {
     ));
 }
 
+/// A file saved in another encoding (here Latin-1's "°" in a comment) is refused at its first
+/// byte that is not UTF-8, by offset, rather than with the reader's bare "not valid UTF-8".
+#[test]
+fn a_file_that_is_not_utf8_names_the_first_bad_byte() {
+    let path = write("latin1", "s.ron", "");
+    std::fs::write(&path, b"// 90\xb0 turn\nScenario()").unwrap();
+    let msg = check_file(&path, None, false).unwrap_err().to_string();
+    assert!(
+        msg.starts_with(&path.display().to_string())
+            && msg.ends_with("field `file`: value a byte that is not UTF-8 at offset 5: allowed: a RON file in UTF-8"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn track_through_an_obstacle_names_the_place() {
     // The box at (6, 6) is 1 m square; a track at y = 6 runs through it.

@@ -52,23 +52,6 @@ pub(crate) struct Plan {
     pub pieces: Vec<(Piece, MaterialSpec)>,
 }
 
-/// The text of the file `path` read as `bytes`, or an error at the first byte that is not
-/// UTF-8 (`what`: the document expected, e.g. "an SVG document").
-pub(crate) fn utf8_text<'a>(
-    path: &Path,
-    bytes: &'a [u8],
-    what: &str,
-) -> Result<&'a str, LoadError> {
-    std::str::from_utf8(bytes).map_err(|e| {
-        invalid(
-            path,
-            "file",
-            format!("a byte that is not UTF-8 at offset {}", e.valid_up_to()),
-            format!("allowed: {what} in UTF-8"),
-        )
-    })
-}
-
 /// Coordinates are written to the micrometre: exact enough, and readable.
 fn q(v: f64) -> f64 {
     (v * 1e6).round() / 1e6

@@ -346,7 +346,7 @@ pub fn import_ros_map(yaml: &Path, options: &RosMapOptions) -> Result<Imported, 
         })
     };
     let bytes = read(yaml)?;
-    let meta = parse_map_yaml(yaml, super::utf8_text(yaml, &bytes, "a map YAML")?)?;
+    let meta = parse_map_yaml(yaml, crate::error::utf8_text(yaml, &bytes, "a map YAML")?)?;
     let image_path: PathBuf = yaml
         .parent()
         .map_or_else(|| PathBuf::from(&meta.image), |d| d.join(&meta.image));

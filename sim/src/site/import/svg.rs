@@ -700,7 +700,7 @@ pub fn import_svg(path: &Path, options: &SvgOptions) -> Result<Imported, LoadErr
         path: path.to_path_buf(),
         source,
     })?;
-    let text = super::utf8_text(path, &bytes, "an SVG document")?;
+    let text = crate::error::utf8_text(path, &bytes, "an SVG document")?;
     let mut imported = svg_to_world(path, text, options)?;
     imported.inputs = vec![path.to_path_buf()];
     Ok(imported)
