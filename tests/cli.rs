@@ -150,6 +150,10 @@ fn samples_dir_holds_every_sensor_stream_with_its_header() {
             "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,var_vx,var_vy,nearest_m,n_points",
         ),
         ("radar_points.csv", "t_us,x_m,y_m,radial_mps,snr_db,ghost"),
+        (
+            "radar_match.csv",
+            "t_us,offered,needed,gate_m,iterations,paired,last_step_m,fix",
+        ),
     ];
     for (file, header) in expected {
         let body = std::fs::read_to_string(dir.join(file)).unwrap();
@@ -168,6 +172,98 @@ fn samples_dir_holds_every_sensor_stream_with_its_header() {
             cols[1]
         );
     }
+}
+
+/// The rows of `radar_match.csv` and `radar.csv` of a run of `scenario` (a path from the
+/// repository, or a file in `dir`), written into `dir`.
+fn match_and_fixes(dir: &Path, scenario: &str) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let out = feel(&["run", scenario, "--samples", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rows = |file: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.join(file))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|c| c.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect()
+    };
+    (rows("radar_match.csv"), rows("radar.csv"))
+}
+
+/// `radar_match.csv` says what the map match did in every radar frame, and agrees with the
+/// fixes of `radar.csv` and with the rules of `RadarProcessingParams`' defaults: a fix for
+/// exactly the frames of `radar.csv` (by arrival time, `t_us`), each with at least the pairs
+/// it needs, the pairs needed max(4, ⌈0.3 · offered⌉), at most 6 iterations, and the first
+/// gate 0.5 m while an outage is under the 0.5 s hold. Without the hold the gate doubles for
+/// each frame in a row without a fix, 0.5 · 2^k m up to the 2 m recovery gate. The busy
+/// office has frames without a fix to show.
+#[test]
+fn radar_match_says_why_each_frame_has_a_fix_or_none() {
+    let dir = temp_dir("match");
+    let (frames, fixes) = match_and_fixes(&dir, "scenarios/busy-office.ron");
+    let fixed: Vec<f64> = frames
+        .iter()
+        .filter(|r| r[7] == 1.0)
+        .map(|r| r[0])
+        .collect();
+    let fixes: Vec<f64> = fixes.iter().map(|r| r[0]).collect();
+    assert!(
+        fixed == fixes,
+        "{} fixed frames against {} rows of radar.csv, first apart at {:?}",
+        fixed.len(),
+        fixes.len(),
+        fixed.iter().zip(&fixes).find(|(a, b)| a != b)
+    );
+    assert!(
+        fixed.len() < frames.len(),
+        "every one of {} frames has a fix",
+        frames.len()
+    );
+    let mut since: Option<f64> = None;
+    for r in &frames {
+        let (offered, needed, gate, iterations, paired) = (r[1], r[2], r[3], r[4], r[5]);
+        assert_eq!(needed, (0.3 * offered).ceil().max(4.0), "{r:?}");
+        assert!((1.0..=6.0).contains(&iterations), "{r:?}");
+        if r[7] == 1.0 {
+            assert!(paired >= needed, "{r:?}");
+        }
+        if since.is_none_or(|t0| r[0] - t0 < 0.5e6) {
+            assert_eq!(gate, 0.5, "{r:?}, outage since {since:?}");
+        }
+        since = if r[7] == 1.0 {
+            None
+        } else {
+            since.or(Some(r[0]))
+        };
+    }
+
+    let scenario = std::fs::read_to_string("scenarios/busy-office.ron")
+        .unwrap()
+        .replace("\"../", &format!("\"{}/", env!("CARGO_MANIFEST_DIR")))
+        .replace(
+            "sensors: (",
+            "sensors: (radar_processing: (occlusion_hold_s: None), ",
+        );
+    let unheld = dir.join("unheld.ron");
+    std::fs::write(&unheld, scenario).unwrap();
+    let (frames, _) = match_and_fixes(&dir, unheld.to_str().unwrap());
+    let mut lost = 0;
+    for r in &frames {
+        assert_eq!(
+            r[3],
+            (0.5 * 2f64.powi(lost)).min(2.0),
+            "{r:?}, {lost} lost before"
+        );
+        lost = if r[7] == 1.0 { 0 } else { lost + 1 };
+    }
+    assert!(
+        frames.iter().any(|r| r[3] == 2.0),
+        "no outage widened the gate to 2 m"
+    );
 }
 
 #[test]
@@ -623,10 +719,10 @@ fn a_killed_runs_temporary_file_goes_with_the_next_run() {
     assert!(live.exists(), "a live process's temporary file was removed");
 }
 
-/// A capture whose last file cannot be placed (here a folder stands at `radar_points.csv`)
+/// A capture whose last file cannot be placed (here a folder stands at `radar_match.csv`)
 /// fails, naming it, and leaves no manifest behind: the older capture's `capture.ron` is gone
 /// before any stream is renamed, so no replay pairs its streams with this run's. It used to
-/// be written first, over the older one, beside the older `radar_points.csv`.
+/// be written first, over the older one, beside the older streams.
 #[test]
 fn a_capture_that_cannot_be_placed_leaves_no_manifest() {
     let dir = temp_dir("capture-unplaced");
@@ -641,12 +737,12 @@ fn a_capture_that_cannot_be_placed_leaves_no_manifest() {
     };
     assert!(run().status.success());
     assert!(samples.join("capture.ron").is_file());
-    std::fs::remove_file(samples.join("radar_points.csv")).unwrap();
-    std::fs::create_dir_all(samples.join("radar_points.csv").join("kept")).unwrap();
+    std::fs::remove_file(samples.join("radar_match.csv")).unwrap();
+    std::fs::create_dir_all(samples.join("radar_match.csv").join("kept")).unwrap();
     let out = run();
     let err = text(&out.stderr);
     assert!(!out.status.success(), "{err}");
-    assert!(err.contains("radar_points.csv"), "{err}");
+    assert!(err.contains("radar_match.csv"), "{err}");
     let mut left: Vec<String> = std::fs::read_dir(&samples)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -657,6 +753,7 @@ fn a_capture_that_cannot_be_placed_leaves_no_manifest() {
         [
             "imu.csv",
             "radar.csv",
+            "radar_match.csv",
             "radar_points.csv",
             "truth.csv",
             "uwb.csv",

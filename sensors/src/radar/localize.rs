@@ -422,6 +422,31 @@ impl SurfaceCache {
     }
 }
 
+/// What one frame's map match did, for seeing why a frame has a fix or none (`feel run
+/// --samples`' `radar_match.csv`, docs/formats.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MatchSummary {
+    /// Points offered to the match: the Doppler inliers (every point when the ego-velocity fit
+    /// failed).
+    pub offered: u32,
+    /// Pairs a fix needs: `min_match_points`, or `min_match_fraction` of `offered` if more.
+    pub needed: u32,
+    /// The first iteration's gate, m: `icp_gate_m`, doubled for each frame in a row without
+    /// a fix once `occlusion_hold_s` has run out, up to `recovery_gate_m`.
+    pub gate_m: f64,
+    /// ICP iterations run (at most `icp_iterations`; fewer when one moved the estimate by
+    /// under 1 cm).
+    pub iterations: u32,
+    /// Pairs in the last iteration.
+    pub paired: u32,
+    /// How far the last iteration moved the estimate, m.
+    pub last_step_m: f64,
+}
+
+/// A map match's fix: the position, m, its covariance without the heading's share, m², and
+/// how the position moves per radian of heading, m/rad (less the sign: it moves by −turn).
+type MatchFix = (Vector2<f64>, Matrix2<f64>, Vector2<f64>);
+
 /// A point offered to the map match, as every ICP iteration uses it.
 #[derive(Clone, Copy, Debug)]
 struct MatchPoint {
@@ -638,23 +663,22 @@ impl RadarLocalizer {
         let dt = t_us.saturating_sub(t0) as f64 * 1e-6;
         let prior = p0 + velocity.unwrap_or(v0) * dt;
         let gate = self.first_gate_m(t_us);
-        let matched = self
-            .match_map(
-                gate,
-                prior + lever,
-                sensor_heading,
-                &rot,
-                &points,
-                &dirs,
-                &inliers,
-            )
-            .map(|(x, cov, turn)| {
-                // The reference point, and the heading's share of its covariance: the fix
-                // moves by −(turn + ẑ × r) per radian of heading error.
-                let g = turn + Vector2::new(-lever.y, lever.x);
-                let heading_var = heading.sigma_rad * heading.sigma_rad;
-                (x - lever, cov + g * g.transpose() * heading_var)
-            });
+        let (matched, summary) = self.match_map(
+            gate,
+            prior + lever,
+            sensor_heading,
+            &rot,
+            &points,
+            &dirs,
+            &inliers,
+        );
+        let matched = matched.map(|(x, cov, turn)| {
+            // The reference point, and the heading's share of its covariance: the fix
+            // moves by −(turn + ẑ × r) per radian of heading error.
+            let g = turn + Vector2::new(-lever.y, lever.x);
+            let heading_var = heading.sigma_rad * heading.sigma_rad;
+            (x - lever, cov + g * g.transpose() * heading_var)
+        });
         (self.point_dirs, self.inliers) = (dirs, inliers);
         (self.frames_lost, self.lost_since_us) = if matched.is_some() {
             (0, None)
@@ -682,6 +706,7 @@ impl RadarLocalizer {
             nearest_moving_m,
             position_cov_m2: matched.map(|(_, c)| c),
             velocity_mps: velocity,
+            match_summary: Some(summary),
         }
     }
 
@@ -813,7 +838,7 @@ impl RadarLocalizer {
     /// over the points marked in `use_point`, with the first iteration's gate `gate` (m, see
     /// [`RadarLocalizer::first_gate_m`]); returns the position, its covariance without the
     /// heading's share, and how it moves per radian of heading (less the sign: the solution
-    /// moves by −turn), `None` with too few pairs.
+    /// moves by −turn), `None` with too few pairs; and what the match did.
     ///
     /// Projective association: each point is paired with the surface its own ray meets when
     /// the fan is cast from the estimate (see [`SurfaceCache::pair`]). Pairing by the nearest
@@ -836,7 +861,7 @@ impl RadarLocalizer {
         points: &[RadarPoint],
         dirs: &[Vector2<f64>],
         use_point: &[bool],
-    ) -> Option<(Vector2<f64>, Matrix2<f64>, Vector2<f64>)> {
+    ) -> (Option<MatchFix>, MatchSummary) {
         let prior_info = Matrix2::identity() / self.p.prior_sigma_m.powi(2);
         let remap_min_info = self.p.remap_sigma_m.map(|sigma| sigma.powi(-2));
         let offered = use_point.iter().filter(|u| **u).count();
@@ -870,6 +895,13 @@ impl RadarLocalizer {
                     }
                 }),
         );
+        let mut summary = MatchSummary {
+            offered: offered as u32,
+            needed: min_pairs as u32,
+            gate_m: gate,
+            ..MatchSummary::default()
+        };
+        let mut last_step2 = 0.0;
         let mut x = prior;
         let mut result = None;
         for _ in 0..self.p.icp_iterations {
@@ -910,13 +942,18 @@ impl RadarLocalizer {
                 tilt += n * (n.dot(&Vector2::new(-m.offset.y, m.offset.x)) / var);
                 self.pairs.push(m.index);
             }
-            let cov = (info + prior_info).try_inverse()?;
+            let Some(cov) = (info + prior_info).try_inverse() else {
+                return (None, summary);
+            };
             let mut step = -(cov * (grad + prior_info * (x - prior)));
             if let Some(min_info) = remap_min_info {
                 step = remapped(step, &info, min_info);
             }
             x += step;
             let m = self.pairs.len();
+            last_step2 = step.norm_squared();
+            summary.iterations += 1;
+            summary.paired = m as u32;
             result = (m >= min_pairs).then(|| {
                 // Σ (e + n·step)²/var over the pairs, expanded: no second pass over them.
                 let chi2 = sum_squares + 2.0 * step.dot(&grad) + step.dot(&(info * step));
@@ -928,12 +965,13 @@ impl RadarLocalizer {
                     cov * tilt,
                 )
             });
-            if step.norm_squared() < 1e-4 {
+            if last_step2 < 1e-4 {
                 break;
             }
             gate = (0.5 * gate).max(0.5 * self.p.icp_gate_m);
         }
-        result
+        summary.last_step_m = last_step2.sqrt();
+        (result, summary)
     }
 }
 

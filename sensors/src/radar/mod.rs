@@ -21,7 +21,7 @@ mod localize;
 mod map;
 mod mount;
 
-pub use localize::{RadarLocalizer, RadarProcessingParams};
+pub use localize::{MatchSummary, RadarLocalizer, RadarProcessingParams};
 pub use mount::{MountPose, RadarMount};
 
 use feel_fusion::RadarFix;
@@ -432,6 +432,9 @@ pub struct RadarFrame {
     /// Doppler ego-velocity in the world frame, m/s (`None` when the fit failed), also when
     /// the map match failed.
     pub velocity_mps: Option<Vector2<f64>>,
+    /// What the map match did (`None` for a frame that did not go through it: a replayed
+    /// fix).
+    pub match_summary: Option<MatchSummary>,
 }
 
 /// Taylor coefficients of sin x / x and of cos x in powers of x², lowest first, to x¹⁶ and

@@ -460,13 +460,14 @@ impl<S: StreamFiles> Observer for CaptureWriter<S> {
 }
 
 /// Our CSVs (`--samples`, docs/formats.md): `imu.csv`, `uwb.csv`, `uwb_ranges.csv`,
-/// `radar.csv`, `radar_points.csv`.
+/// `radar.csv`, `radar_points.csv`, `radar_match.csv`.
 pub struct CsvStreams {
     imu: AtomicFile,
     uwb: AtomicFile,
     uwb_ranges: AtomicFile,
     radar: AtomicFile,
     radar_points: AtomicFile,
+    radar_match: AtomicFile,
 }
 
 impl StreamFiles for CsvStreams {
@@ -488,6 +489,10 @@ impl StreamFiles for CsvStreams {
                 "t_us,t_meas_us,x_m,y_m,vx_mps,vy_mps,var_x,var_y,var_vx,var_vy,nearest_m,n_points",
             )?,
             radar_points: start("radar_points.csv", "t_us,x_m,y_m,radial_mps,snr_db,ghost")?,
+            radar_match: start(
+                "radar_match.csv",
+                "t_us,offered,needed,gate_m,iterations,paired,last_step_m,fix",
+            )?,
         })
     }
 
@@ -556,6 +561,18 @@ impl StreamFiles for CsvStreams {
                 frame.points.len()
             ))?;
         }
+        if let Some(m) = &frame.match_summary {
+            self.radar_match.line(format_args!(
+                "{t_us},{},{},{:.3},{},{},{:.4},{}\n",
+                m.offered,
+                m.needed,
+                m.gate_m,
+                m.iterations,
+                m.paired,
+                m.last_step_m,
+                u8::from(frame.fix.is_some())
+            ))?;
+        }
         Ok(())
     }
 
@@ -566,6 +583,7 @@ impl StreamFiles for CsvStreams {
             &mut self.uwb_ranges,
             &mut self.radar,
             &mut self.radar_points,
+            &mut self.radar_match,
         ]
     }
 }

@@ -89,6 +89,7 @@ impl FusionStage {
                 nearest_moving_m: None,
                 position_cov_m2: None,
                 velocity_mps: None,
+                match_summary: None,
             },
             headings: VecDeque::new(),
             steps: vec![
@@ -126,7 +127,7 @@ impl FusionStage {
                 let heading = self.heading_at(cloud.t_us);
                 self.radar.process(cloud, heading)
             }
-            RadarInput::Localized(frame) => frame,
+            RadarInput::Localized(frame) => *frame,
         };
         if let Some(fix) = &self.frame.fix {
             for estimator in &mut self.estimators {

@@ -33,8 +33,9 @@ pub struct Arrival<T> {
 pub enum RadarInput {
     /// The points as the radar reports them (sensor frame).
     Cloud(RadarCloud),
-    /// The radar's localization as recorded.
-    Localized(RadarFrame),
+    /// The radar's localization as recorded (boxed: a frame is several times a cloud's size,
+    /// and clouds are the common case).
+    Localized(Box<RadarFrame>),
 }
 
 /// One tick of a source: the state of the world and the IMU sample taken at it.

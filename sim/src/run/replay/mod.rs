@@ -842,14 +842,15 @@ fn read_radar(
         out.push(Recorded {
             t_meas_us: fix.t_meas_us,
             arrival_us: fix.t_us,
-            sample: RadarInput::Localized(RadarFrame {
+            sample: RadarInput::Localized(Box::new(RadarFrame {
                 points: Vec::new(),
                 fix: Some(fix),
                 nearest_m: r.nearest_m,
                 nearest_moving_m: None,
                 position_cov_m2: None,
                 velocity_mps: Some(fix.velocity_mps),
-            }),
+                match_summary: None,
+            })),
         });
     }
     let times: Vec<u64> = out.iter().map(|r| r.t_meas_us).collect();
