@@ -346,7 +346,8 @@ struct OutputArgs {
     /// Write one CSV row per 10 ms (truth, estimate, error, rates, power) to FILE.
     #[arg(long, value_name = "FILE.csv")]
     trace: Option<PathBuf>,
-    /// Write every sensor sample the estimators saw as CSV files into DIR.
+    /// Write every sensor sample the estimators saw as CSV files into DIR, and what the
+    /// radar's map match did in each frame (radar_match.csv; docs/formats.md).
     #[arg(long, value_name = "DIR")]
     samples: Option<PathBuf>,
     /// Write the sensor streams as the parts would have sent them into DIR: radar.dat (TI
