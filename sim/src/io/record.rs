@@ -179,8 +179,9 @@ struct Layout {
 const MAP_MARGIN_M: f64 = 0.6;
 
 impl Layout {
-    /// The layout with `views`; `maps` (the 2-D views among them, as [`ContainerLike::View`])
-    /// are framed on the world when it is sent.
+    /// The layout that `root` builds around `maps`, its 2-D map views (each a
+    /// [`ContainerLike::View`]), which are framed on the world when it is sent; the blueprint
+    /// and selection panels start collapsed, the time panel as `time_panel` says.
     fn new(
         root: impl FnOnce(Vec<ContainerLike>) -> ContainerLike,
         maps: Vec<ContainerLike>,
