@@ -311,6 +311,11 @@ pub(crate) fn ron_reason(code: &ron::Error) -> String {
     {
         let _ = write!(message, "; did you mean `{near}`?");
     }
+    if matches!(code, ron::Error::IntegerOutOfBounds) {
+        // Every whole-number field of our files counts or names something (seeds, counts,
+        // indices, laps), so none is negative; seeds go up to 2^64 − 1.
+        message.push_str("; allowed: a whole number, 0 or more, in its type's range");
+    }
     message
 }
 

@@ -119,6 +119,18 @@ fn nan_speed_is_an_error() {
     assert!(msg.contains("speed_kmh") && msg.contains("NaN"), "{msg}");
 }
 
+/// A negative seed is out of a whole number's range: the error names the field and value and
+/// says what is allowed, not only the parser's "Integer is out of bounds".
+#[test]
+fn a_negative_seed_names_the_field_and_what_is_allowed() {
+    let msg = scenario_error("negseed", "seed: -1");
+    assert!(
+        msg.contains("field `seed`: value -1")
+            && msg.ends_with("allowed: a whole number, 0 or more, in its type's range"),
+        "{msg}"
+    );
+}
+
 /// Rates below the paper's 1 Hz are refused, fixed or as ASA's minimum: at 1e-9 Hz the
 /// radar's power model (a + b·ln f) gave −1457 J of radar energy and a 5019 % saving.
 #[test]
