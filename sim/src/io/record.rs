@@ -481,6 +481,9 @@ mod palette {
     pub const F_RADAR: Color = RADAR_FIX;
     pub const POWER: Color = rgb(255, 120, 120);
     pub const NEAREST: Color = rgb(170, 170, 255);
+    /// The radar match's pairs, and the pairs a fix needs.
+    pub const MATCH_PAIRED: Color = RADAR_FIX;
+    pub const MATCH_NEEDED: Color = rgba(255, 255, 255, 140);
 }
 
 /// Colour of a material's walls and obstacles.
@@ -662,6 +665,8 @@ impl Recorder {
             ("rate/f_radar", "f_radar (Hz)", palette::F_RADAR),
             ("power/sensing", "sensing power (W)", palette::POWER),
             ("nearest/nearest", "nearest obstacle (m)", palette::NEAREST),
+            ("match/paired", "pairs", palette::MATCH_PAIRED),
+            ("match/needed", "needed for a fix", palette::MATCH_NEEDED),
         ];
         for (path, name, color) in series {
             rec.log_static(
@@ -681,7 +686,7 @@ impl Recorder {
         })
     }
 
-    /// The layout the viewer opens with: the map on the left, five plots stacked on the right.
+    /// The layout the viewer opens with: the map on the left, six plots stacked on the right.
     /// UWB and radar rates get a plot each: on one axis up to the radar's 130 Hz, a UWB step
     /// from 10 to 7 Hz (the paper's γ_u) is a few pixels.
     fn layout() -> Layout {
@@ -700,6 +705,7 @@ impl Recorder {
             plot("Radar rate (Hz)", "rate/f_radar"),
             plot("Sensing power (W)", "power"),
             plot("Nearest obstacle (m)", "nearest"),
+            plot("Radar match (points paired)", "match"),
         ]);
         Layout::new(
             |mut maps| {
@@ -1061,14 +1067,25 @@ impl Recorder {
     /// Logs a radar frame taken at `position` (m) and `heading_rad` (the radar's pose in the
     /// world): the points in the world frame coloured by Doppler (blue approaching, grey still,
     /// orange receding) with radius growing with SNR, ghosts magenta, the ±60° field of view
-    /// and the radar `fix` (cleared when `None`).
+    /// and the radar `fix` (cleared when `None`); and, with `pairs` = (paired, needed), how
+    /// many points the map match paired in its last iteration against how many a fix needs,
+    /// as two series of the "Radar match" plot.
     pub fn log_radar(
         &self,
         position: Point2<f64>,
         heading_rad: f64,
         points: &[RadarPointView],
         fix: Option<Point2<f64>>,
+        pairs: Option<(u32, u32)>,
     ) -> Result<(), RecordError> {
+        if let Some((paired, needed)) = pairs {
+            for (series, value) in [("paired", paired), ("needed", needed)] {
+                self.rec.log(
+                    format!("{PLOTS}/match/{series}"),
+                    &Scalars::single(f64::from(value)),
+                )?;
+            }
+        }
         finite(
             || "the radar pose".to_owned(),
             &[position.x, position.y, heading_rad],

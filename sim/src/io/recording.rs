@@ -115,7 +115,13 @@ impl Observer for RecordingObserver {
             }));
         let fix = frame.fix.map(|f| point(f.position_m));
         self.recorder
-            .log_radar(radar_position, radar_heading, &self.points, fix)
+            .log_radar(
+                radar_position,
+                radar_heading,
+                &self.points,
+                fix,
+                frame.match_summary.map(|m| (m.paired, m.needed)),
+            )
             .map_err(observe)
     }
 

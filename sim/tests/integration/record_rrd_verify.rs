@@ -253,7 +253,8 @@ fn record(rec: &mut Recorder, seconds: f64) {
                 .collect();
             let fix = (t_us % 200_000 < 150_000)
                 .then(|| pos + Vector2::new(noise(i, 20), noise(i, 21)) * 0.08);
-            rec.log_radar(pos, heading, &points, fix).unwrap();
+            let pairs = Some((points.len() as u32 / 2, 4));
+            rec.log_radar(pos, heading, &points, fix, pairs).unwrap();
         }
         t_us += 1_000;
     }
@@ -417,7 +418,8 @@ fn a_range_to_an_unknown_anchor_is_an_error() {
 }
 
 /// A run's recording holds what docs/recording.md lists for a site with movers: the map the
-/// vehicle holds, the objects it lacks, the movers and the routes they walk. Read back with
+/// vehicle holds, the objects it lacks, the movers and the routes they walk, and the radar
+/// match's pairs against those a fix needs (the people hide the room from it). Read back with
 /// `rerun rrd print`, which names every entity of the file.
 #[test]
 fn a_run_with_movers_records_the_map_the_unmapped_objects_the_movers_and_their_routes() {
@@ -441,6 +443,8 @@ fn a_run_with_movers_records_the_map_the_unmapped_objects_the_movers_and_their_r
         "map/world/unmapped",
         "map/movers/routes",
         "map/movers/people",
+        "plots/match/paired",
+        "plots/match/needed",
     ] {
         assert!(
             printed.contains(entity),
