@@ -57,9 +57,11 @@ enum Command {
     Run(RunArgs),
     /// Validate a world or scenario file and print what it holds, and how the room is built:
     /// every deviation from the plan (DIN 18202 tolerances, furniture off its place) and every
-    /// object the map lacks.
+    /// object the map lacks. A sweep or characterization file is checked as `feel sweep` loads
+    /// it: its grid, runs, scenarios and budget.
     Check {
-        /// A world (`worlds/*.ron`) or scenario (`scenarios/*.ron`) file.
+        /// A world (`worlds/*.ron`), scenario (`scenarios/*.ron`), sweep or characterization
+        /// (`scenarios/sweeps/*.ron`) file.
         file: PathBuf,
         /// The site seed to build (default: the scenario's `as_built.site_seed`, or 0).
         #[arg(long, value_name = "SEED")]
@@ -543,15 +545,23 @@ fn default_scenario() -> PathBuf {
 }
 
 fn check(file: &Path, site: Option<u64>, all: bool) -> ExitCode {
-    match feel_sim::check_file(file, site, all) {
+    let checked = match feel_sim::study::sweep::check_study_file(file) {
+        Some(_) if site.is_some() || all => {
+            return bad_input(format!(
+                "{}: --site and --all apply to worlds and scenarios, not to a sweep or \
+                 characterization file",
+                file.display()
+            ));
+        }
+        Some(study) => study.map_err(|e| e.to_string()),
+        None => feel_sim::check_file(file, site, all).map_err(|e| e.to_string()),
+    };
+    match checked {
         Ok(summary) => {
             outln!("{summary}");
             ExitCode::SUCCESS
         }
-        Err(err) => {
-            eprintln!("error: {err}");
-            ExitCode::from(2)
-        }
+        Err(err) => bad_input(err),
     }
 }
 

@@ -266,6 +266,52 @@ fn radar_match_says_why_each_frame_has_a_fix_or_none() {
     );
 }
 
+/// `feel check` takes sweep and characterization files too, loading them as `feel sweep` does:
+/// the shipped grid's 3 θ' × 3 d' × 2 T × 3 γ_r + 2 × 2 fixed = 58 points × 8 seeds = 464 runs
+/// (the maximum rates are among the fixed points), and its budget; a bad one exits 2 naming
+/// the field, and `--all` (a scenario's option) is refused.
+#[test]
+fn check_takes_sweep_and_characterization_files() {
+    let out = feel(&["check", "scenarios/sweeps/asa-thresholds.ron"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let said = text(&out.stdout);
+    assert!(
+        said.contains("58 grid point(s) × 1 scenario(s) × 8 seed(s): 464 runs")
+            && said.contains("at most 1.00 cm above the same runs at the maximum rates"),
+        "{said}"
+    );
+    let out = feel(&["check", "scenarios/sweeps/fig5-characterize.ron"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("radar: 1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 130 Hz"),
+        "{}",
+        text(&out.stdout)
+    );
+    let dir = temp_dir("check-sweep");
+    let bad = dir.join("bad.ron");
+    let shipped = std::fs::read_to_string("scenarios/sweeps/asa-thresholds.ron").unwrap();
+    std::fs::write(
+        &bad,
+        shipped
+            .replace(
+                "\"../",
+                &format!("\"{}/scenarios/", env!("CARGO_MANIFEST_DIR")),
+            )
+            .replace("above_max_rates_m: 0.01", "above_max_rates_m: -0.01"),
+    )
+    .unwrap();
+    let out = feel(&["check", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("field `budget.above_max_rates_m`: value -0.01"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = feel(&["check", "scenarios/sweeps/asa-thresholds.ron", "--all"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("--site and --all apply to worlds and scenarios"));
+}
+
 #[test]
 fn bad_scenario_exits_2_naming_the_file() {
     let dir = temp_dir("bad");

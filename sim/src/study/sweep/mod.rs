@@ -266,6 +266,17 @@ impl AccuracyBudget {
         }
     }
 
+    /// The budget as the file states it, in words.
+    fn stated(self) -> String {
+        match self {
+            Self::Rmse(rmse_m) => format!("a mean RMSE of at most {:.2} cm", rmse_m * 100.0),
+            Self::AboveMaxRates(margin_m) => format!(
+                "a mean RMSE at most {:.2} cm above the same runs at the maximum rates",
+                margin_m * 100.0
+            ),
+        }
+    }
+
     /// The budget `rmse_m` (= [`Self::rmse_m`]) in words: "12.00 cm", or "14.64 cm, the
     /// maximum rates' 13.64 cm + 1.00 cm".
     fn describe(self, rmse_m: f64) -> String {
@@ -1343,23 +1354,81 @@ fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(
 
 /// The sweep as text: what it ran and the recommendation.
 pub fn report_text(spec: &SweepSpec, report: &SweepReport) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "sweep {:?}: {} grid point(s){} × {} scenario(s) × {} seed(s); Pareto front {} point(s)",
-        spec.name,
-        spec.points.len(),
-        if spec.skipped > 0 {
-            format!(" ({} combination(s) with f_min ≥ γ left out)", spec.skipped)
-        } else {
-            String::new()
-        },
-        spec.scenarios.len(),
-        spec.seeds,
-        report.front.len()
-    );
+    let mut out = spec.grid_text();
+    let _ = writeln!(out, "; Pareto front {} point(s)", report.front.len());
     out.push_str(&report.recommendation());
     out
+}
+
+impl SweepSpec {
+    /// "sweep NAME: N grid point(s) (K combination(s) ... left out) × S scenario(s) × R
+    /// seed(s)", without a line end.
+    fn grid_text(&self) -> String {
+        format!(
+            "sweep {:?}: {} grid point(s){} × {} scenario(s) × {} seed(s)",
+            self.name,
+            self.points.len(),
+            if self.skipped > 0 {
+                format!(" ({} combination(s) with f_min ≥ γ left out)", self.skipped)
+            } else {
+                String::new()
+            },
+            self.scenarios.len(),
+            self.seeds,
+        )
+    }
+}
+
+/// `feel check` of a study file: `Some` with what a `Sweep(...)` or `Characterize(...)` file
+/// holds, loaded and checked as `feel sweep` would load it (or its error), `None` for any
+/// other file (a world or scenario, for [`crate::check_file`]).
+pub fn check_study_file(path: &Path) -> Option<Result<String, SweepError>> {
+    let kind = read_text(path)
+        .ok()
+        .and_then(|text| crate::error::first_identifier(&text))?;
+    let names = |scenarios: &[Scenario]| {
+        scenarios
+            .iter()
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let hz = |rates: &[f64]| {
+        rates
+            .iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match kind.as_str() {
+        "Sweep" => Some(load_sweep(path).map(|spec| {
+            let runs = sweep_settings(&spec).0.len() * spec.scenarios.len() * spec.seeds as usize;
+            format!(
+                "{}: {runs} runs, the maximum rates included (every point is paired against \
+                 them)\n  \
+                 scenarios: {}\n  budget: {}",
+                spec.grid_text(),
+                names(&spec.scenarios),
+                spec.budget.stated()
+            )
+        })),
+        "Characterize" => Some(load_characterize(path).map(|spec| {
+            format!(
+                "characterization {:?}: {} scenario(s) × {} seed(s) per rate\n  \
+                 scenarios: {} (γ from {:?}'s RMSE)\n  UWB: {} Hz, the radar at {RADAR_MAX_HZ} Hz\n  \
+                 radar: {} Hz, UWB at {UWB_MAX_HZ} Hz\n  tolerance: {:.2} cm above the maximum rate",
+                spec.name,
+                spec.scenarios.len(),
+                spec.seeds,
+                names(&spec.scenarios),
+                spec.scenarios[0].estimators[0],
+                hz(&spec.uwb_hz),
+                hz(&spec.radar_hz),
+                spec.tolerance_m * 100.0
+            )
+        })),
+        _ => None,
+    }
 }
 
 #[cfg(test)]
