@@ -252,16 +252,19 @@ impl Layout {
             x_range: [-m, w + m].into(),
             y_range: [-h - m, m].into(),
         });
-        let descriptor = ComponentDescriptor {
-            archetype: Some("rerun.blueprint.archetypes.VisualBounds2D".into()),
-            component: "VisualBounds2D:range".into(),
-            component_type: Some("rerun.blueprint.components.VisualBounds2D".into()),
-        };
+        let batch = [bounds]
+            .serialized(ComponentDescriptor {
+                archetype: Some("rerun.blueprint.archetypes.VisualBounds2D".into()),
+                component: "VisualBounds2D:range".into(),
+                component_type: Some("rerun.blueprint.components.VisualBounds2D".into()),
+            })
+            .ok_or(RecordError::Layout("visual bounds"))?;
         for view in &self.maps {
-            let batch = [bounds]
-                .serialized(descriptor.clone())
-                .ok_or(RecordError::Layout("visual bounds"))?;
-            properties.log_serialized_batches(format!("{view}/VisualBounds2D"), false, [batch])?;
+            properties.log_serialized_batches(
+                format!("{view}/VisualBounds2D"),
+                false,
+                [batch.clone()],
+            )?;
         }
         msgs.extend(
             logged

@@ -689,14 +689,13 @@ fn write_outputs(
     }
     write_file(dir, "characterize.csv", csv.as_bytes())?;
     write_file(dir, "asa.ron", c.text().as_bytes())?;
-    let names: Vec<&str> = spec.scenarios.iter().map(|s| s.name.as_str()).collect();
     let panels = fig5_panels(c);
     let path = dir.join("fig5.png");
     plot::panels_png(
         &path,
         &format!(
             "Fig. 5 — error and sensing power vs rate ({}, {} seed(s) per rate); saving at (γ_u, γ_r): {:.1} % (paper ≈18 %)",
-            names.join(", "),
+            super::scenario_names(&spec.scenarios),
             spec.seeds,
             c.saving * 100.0
         ),

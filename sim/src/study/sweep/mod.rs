@@ -1313,12 +1313,11 @@ fn write_outputs(spec: &SweepSpec, dir: &Path, report: &SweepReport) -> Result<(
             y_err: vec![hw(&report.points[i])],
         });
     }
-    let names: Vec<&str> = spec.scenarios.iter().map(|s| s.name.as_str()).collect();
     let panel = Panel {
         title: format!(
             "{}: {} × {} seed(s) per point",
-            names.join(", "),
-            names.len(),
+            scenario_names(&spec.scenarios),
+            spec.scenarios.len(),
             spec.seeds
         ),
         x_label: "mean sensing energy per run (J)".into(),
@@ -1379,6 +1378,15 @@ impl SweepSpec {
     }
 }
 
+/// The names of `scenarios`, comma-separated (for titles and summaries).
+pub(crate) fn scenario_names(scenarios: &[Scenario]) -> String {
+    scenarios
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// `feel check` of a study file: `Some` with what a `Sweep(...)` or `Characterize(...)` file
 /// holds, loaded and checked as `feel sweep` would load it (or its error), `None` for any
 /// other file (a world or scenario, for [`crate::check_file`]).
@@ -1386,13 +1394,6 @@ pub fn check_study_file(path: &Path) -> Option<Result<String, SweepError>> {
     let kind = read_text(path)
         .ok()
         .and_then(|text| crate::error::first_identifier(&text))?;
-    let names = |scenarios: &[Scenario]| {
-        scenarios
-            .iter()
-            .map(|s| s.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let hz = |rates: &[f64]| {
         rates
             .iter()
@@ -1408,7 +1409,7 @@ pub fn check_study_file(path: &Path) -> Option<Result<String, SweepError>> {
                  them)\n  \
                  scenarios: {}\n  budget: {}",
                 spec.grid_text(),
-                names(&spec.scenarios),
+                scenario_names(&spec.scenarios),
                 spec.budget.stated()
             )
         })),
@@ -1420,7 +1421,7 @@ pub fn check_study_file(path: &Path) -> Option<Result<String, SweepError>> {
                 spec.name,
                 spec.scenarios.len(),
                 spec.seeds,
-                names(&spec.scenarios),
+                scenario_names(&spec.scenarios),
                 spec.scenarios[0].estimators[0],
                 hz(&spec.uwb_hz),
                 hz(&spec.radar_hz),
